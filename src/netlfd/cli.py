@@ -1,0 +1,31 @@
+"""The ``netlfd`` command line.
+
+Each sub-command lives in the package that owns it; this module only assembles them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: learning in-contact skills")
+study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")
+app.add_typer(study_app, name="study")
+
+
+@app.command()
+def run(
+    out: Path = typer.Option(Path("results/lasa"), help="Folder for the summary and figure."),
+    seed: int = typer.Option(0, help="Random seed."),
+) -> None:
+    """Run the main job on the embedded default data set and print where its results are."""
+    from netlfd.studies.lasa import run_lasa
+
+    summary = run_lasa(out=out, seed=seed)
+    typer.echo(summary)
+    typer.echo(f"results written to {out.resolve()}")
+
+
+def main() -> None:  # pragma: no cover - console entry point
+    app()

@@ -1,0 +1,272 @@
+"""Jitted inference kernels: forward-backward (scaled and log), Viterbi, HSMM forward variable and Viterbi.
+
+All kernels are pure functions of arrays (dynamax style) and live in this one module because numba's on-disk
+cache does not notice edits to helpers in other modules. Shapes: K states, T samples, ``D_max`` durations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_NEG_INF = -np.inf
+
+
+@njit(cache=True)
+def _logsumexp(values: np.ndarray) -> float:
+    peak = _NEG_INF
+    for v in values:
+        if v > peak:
+            peak = v
+    if peak == _NEG_INF:
+        return _NEG_INF
+    total = 0.0
+    for v in values:
+        total += np.exp(v - peak)
+    return peak + np.log(total)
+
+
+@njit(cache=True)
+def forward_backward_scaled(startprob, transmat, log_frameprob, trans_weight):
+    """Scaled forward-backward.
+
+    Parameters
+    ----------
+    startprob : (K,) array
+    transmat : (K, K) array
+    log_frameprob : (T, K) array of log emission densities
+    trans_weight : (T-1,) array, weight of each transition t -> t+1 in the returned sum
+
+    Returns
+    -------
+    log_likelihood : float, ``-inf`` if a scaling factor underflowed (then use the log kernel)
+    posteriors : (T, K) array, ``gamma_t(i)``
+    xi_sum : (K, K) array, ``sum_t trans_weight[t] * xi_t(i, j)``
+    """
+    n_samples, n_states = log_frameprob.shape
+    frameprob = np.empty((n_samples, n_states))
+    log_lik = 0.0
+    for t in range(n_samples):
+        peak = log_frameprob[t].max()
+        log_lik += peak
+        for i in range(n_states):
+            frameprob[t, i] = np.exp(log_frameprob[t, i] - peak)
+    alpha = np.empty((n_samples, n_states))
+    scale = np.empty(n_samples)
+    posteriors = np.empty((n_samples, n_states))
+    xi_sum = np.zeros((n_states, n_states))
+    total = 0.0
+    for i in range(n_states):
+        alpha[0, i] = startprob[i] * frameprob[0, i]
+        total += alpha[0, i]
+    if not total > 0.0:
+        return _NEG_INF, posteriors, xi_sum
+    scale[0] = total
+    alpha[0] /= total
+    for t in range(1, n_samples):
+        total = 0.0
+        for j in range(n_states):
+            acc = 0.0
+            for i in range(n_states):
+                acc += alpha[t - 1, i] * transmat[i, j]
+            alpha[t, j] = acc * frameprob[t, j]
+            total += alpha[t, j]
+        if not total > 0.0:
+            return _NEG_INF, posteriors, xi_sum
+        scale[t] = total
+        alpha[t] /= total
+    for t in range(n_samples):
+        log_lik += np.log(scale[t])
+    beta = np.ones(n_states)
+    new_beta = np.empty(n_states)
+    posteriors[n_samples - 1] = alpha[n_samples - 1]
+    for t in range(n_samples - 2, -1, -1):
+        c = trans_weight[t] / scale[t + 1]
+        for i in range(n_states):
+            acc = 0.0
+            for j in range(n_states):
+                b = transmat[i, j] * frameprob[t + 1, j] * beta[j]
+                acc += b
+                xi_sum[i, j] += c * alpha[t, i] * b
+            new_beta[i] = acc / scale[t + 1]
+        beta[:] = new_beta
+        for i in range(n_states):
+            posteriors[t, i] = alpha[t, i] * beta[i]
+    return log_lik, posteriors, xi_sum
+
+
+@njit(cache=True)
+def forward_backward_log(log_startprob, log_transmat, log_frameprob, trans_weight):
+    """Forward-backward in log space; same interface and results as :func:`forward_backward_scaled`."""
+    n_samples, n_states = log_frameprob.shape
+    log_alpha = np.empty((n_samples, n_states))
+    log_beta = np.empty((n_samples, n_states))
+    buf = np.empty(n_states)
+    for i in range(n_states):
+        log_alpha[0, i] = log_startprob[i] + log_frameprob[0, i]
+    for t in range(1, n_samples):
+        for j in range(n_states):
+            for i in range(n_states):
+                buf[i] = log_alpha[t - 1, i] + log_transmat[i, j]
+            log_alpha[t, j] = _logsumexp(buf) + log_frameprob[t, j]
+    log_lik = _logsumexp(log_alpha[n_samples - 1])
+    log_beta[n_samples - 1] = 0.0
+    for t in range(n_samples - 2, -1, -1):
+        for i in range(n_states):
+            for j in range(n_states):
+                buf[j] = log_transmat[i, j] + log_frameprob[t + 1, j] + log_beta[t + 1, j]
+            log_beta[t, i] = _logsumexp(buf)
+    posteriors = np.exp(log_alpha + log_beta - log_lik)
+    xi_sum = np.zeros((n_states, n_states))
+    for t in range(n_samples - 1):
+        if trans_weight[t] == 0.0:
+            continue
+        for i in range(n_states):
+            for j in range(n_states):
+                xi_sum[i, j] += trans_weight[t] * np.exp(
+                    log_alpha[t, i]
+                    + log_transmat[i, j]
+                    + log_frameprob[t + 1, j]
+                    + log_beta[t + 1, j]
+                    - log_lik
+                )
+    return log_lik, posteriors, xi_sum
+
+
+@njit(cache=True)
+def viterbi(log_startprob, log_transmat, log_frameprob):
+    """Most likely state path of an HMM.
+
+    Returns
+    -------
+    log_prob : float, log-probability of the path jointly with the observations
+    path : (T,) int64 array
+    """
+    n_samples, n_states = log_frameprob.shape
+    delta = np.empty((n_samples, n_states))
+    back = np.zeros((n_samples, n_states), dtype=np.int64)
+    for i in range(n_states):
+        delta[0, i] = log_startprob[i] + log_frameprob[0, i]
+    for t in range(1, n_samples):
+        for j in range(n_states):
+            best, arg = _NEG_INF, 0
+            for i in range(n_states):
+                v = delta[t - 1, i] + log_transmat[i, j]
+                if v > best:
+                    best, arg = v, i
+            delta[t, j] = best + log_frameprob[t, j]
+            back[t, j] = arg
+    path = np.empty(n_samples, dtype=np.int64)
+    path[n_samples - 1] = np.argmax(delta[n_samples - 1])
+    log_prob = delta[n_samples - 1, path[n_samples - 1]]
+    for t in range(n_samples - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    return log_prob, path
+
+
+@njit(cache=True)
+def hsmm_forward(log_startprob, log_transmat, log_duration, log_survival, log_frameprob):
+    """Explicit-duration forward variable of an HSMM, in log space.
+
+    Parameters
+    ----------
+    log_startprob : (K,) array
+    log_transmat : (K, K) array (no self-transitions, except for absorbing states)
+    log_duration : (K, D_max) array, ``log p_i(d)`` for d = 1..D_max (column d-1)
+    log_survival : (K, D_max) array, ``log P(d_i >= d)`` for d = 1..D_max
+    log_frameprob : (T, K) array of log emission densities (zeros for no observations)
+
+    Returns
+    -------
+    log_end : (T, K) array, ``log P(a segment of state i ends at t, x_1..x_t)``
+    log_occupancy : (T, K) array, ``log P(z_t = i, x_1..x_t)`` (segments covering t, ending at t or later)
+    """
+    n_samples, n_states = log_frameprob.shape
+    max_duration = log_duration.shape[1]
+    cum = np.zeros((n_samples + 1, n_states))
+    for t in range(n_samples):
+        cum[t + 1] = cum[t] + log_frameprob[t]
+    log_begin = np.empty((n_samples, n_states))
+    log_end = np.empty((n_samples, n_states))
+    log_occ = np.empty((n_samples, n_states))
+    buf = np.empty(n_states)
+    end_terms = np.empty(max_duration)
+    occ_terms = np.empty(max_duration)
+    for t in range(n_samples):
+        for i in range(n_states):
+            if t == 0:
+                log_begin[0, i] = log_startprob[i]
+            else:
+                for j in range(n_states):
+                    buf[j] = log_end[t - 1, j] + log_transmat[j, i]
+                log_begin[t, i] = _logsumexp(buf)
+        for i in range(n_states):
+            n_d = min(max_duration, t + 1)
+            for d in range(1, n_d + 1):
+                s = t - d + 1
+                seg = log_begin[s, i] + cum[t + 1, i] - cum[s, i]
+                end_terms[d - 1] = seg + log_duration[i, d - 1]
+                occ_terms[d - 1] = seg + log_survival[i, d - 1]
+            log_end[t, i] = _logsumexp(end_terms[:n_d])
+            log_occ[t, i] = _logsumexp(occ_terms[:n_d])
+    return log_end, log_occ
+
+
+@njit(cache=True)
+def hsmm_viterbi(log_startprob, log_transmat, log_duration, log_survival, log_frameprob):
+    """Most likely segmentation of an HSMM; the last segment may continue past the data (survival).
+
+    Returns
+    -------
+    log_prob : float
+    path : (T,) int64 array of states
+    """
+    n_samples, n_states = log_frameprob.shape
+    max_duration = log_duration.shape[1]
+    cum = np.zeros((n_samples + 1, n_states))
+    for t in range(n_samples):
+        cum[t + 1] = cum[t] + log_frameprob[t]
+    begin = np.empty((n_samples, n_states))
+    begin_from = np.full((n_samples, n_states), -1, dtype=np.int64)
+    end = np.full((n_samples, n_states), _NEG_INF)
+    end_dur = np.zeros((n_samples, n_states), dtype=np.int64)
+    for t in range(n_samples):
+        for i in range(n_states):
+            if t == 0:
+                begin[0, i] = log_startprob[i]
+            else:
+                best, arg = _NEG_INF, -1
+                for j in range(n_states):
+                    v = end[t - 1, j] + log_transmat[j, i]
+                    if v > best:
+                        best, arg = v, j
+                begin[t, i] = best
+                begin_from[t, i] = arg
+        for i in range(n_states):
+            for d in range(1, min(max_duration, t + 1) + 1):
+                s = t - d + 1
+                v = begin[s, i] + cum[t + 1, i] - cum[s, i] + log_duration[i, d - 1]
+                if v > end[t, i]:
+                    end[t, i] = v
+                    end_dur[t, i] = d
+    # The final segment is right-censored: it covers the last d samples and may last longer.
+    t = n_samples - 1
+    best, best_i, best_d = _NEG_INF, 0, 1
+    for i in range(n_states):
+        for d in range(1, min(max_duration, n_samples) + 1):
+            s = t - d + 1
+            v = begin[s, i] + cum[t + 1, i] - cum[s, i] + log_survival[i, d - 1]
+            if v > best:
+                best, best_i, best_d = v, i, d
+    path = np.empty(n_samples, dtype=np.int64)
+    state, dur, stop = best_i, best_d, n_samples
+    while stop > 0:
+        start = stop - dur
+        for u in range(start, stop):
+            path[u] = state
+        if start == 0:
+            break
+        state = begin_from[start, state]
+        stop = start
+        dur = end_dur[stop - 1, state]
+    return best, path

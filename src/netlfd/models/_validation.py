@@ -1,0 +1,122 @@
+"""Checks of demonstrations and sample weights, with errors that say which demonstration and sample."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+ArrayLike = np.ndarray | Sequence[np.ndarray]
+
+
+def as_sequences(
+    X: ArrayLike, n_features: int | None = None, min_length: int = 2, name: str = "X"
+) -> list[np.ndarray]:
+    """Return demonstrations as a list of C-contiguous float64 ``(T_m, D)`` arrays.
+
+    Parameters
+    ----------
+    X : array of shape (T, D) or list of such arrays
+        One demonstration or several (lengths may differ).
+    n_features : int, optional
+        Required dimension D (e.g. the one a fitted model was trained on).
+    min_length : int
+        Fewest samples a demonstration may have.
+    name : str
+        Name of the argument, used in error messages.
+
+    Raises
+    ------
+    ValueError
+        On an empty list, a non-2-D or too short demonstration, mismatched dimensions or NaN/inf values;
+        the message names the demonstration and, for non-finite values, the sample.
+    """
+    if isinstance(X, np.ndarray) and X.ndim == 2:
+        seqs = [X]
+    elif isinstance(X, np.ndarray) and X.ndim == 1:
+        raise ValueError(f"{name} must be a (T, D) array or a list of them, got a 1-D array")
+    else:
+        seqs = list(X)
+    if not seqs:
+        raise ValueError(f"{name} holds no demonstration")
+    out = []
+    for m, x in enumerate(seqs):
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim != 2:
+            raise ValueError(f"{name}: demonstration {m} must be 2-D (T, D), got shape {x.shape}")
+        if x.shape[0] < min_length:
+            raise ValueError(
+                f"{name}: demonstration {m} has {x.shape[0]} samples, at least {min_length} needed"
+            )
+        d = n_features if n_features is not None else out[0].shape[1] if out else x.shape[1]
+        if x.shape[1] != d:
+            raise ValueError(f"{name}: demonstration {m} has {x.shape[1]} dimensions, expected {d}")
+        bad = ~np.isfinite(x)
+        if bad.any():
+            t, j = np.argwhere(bad)[0]
+            raise ValueError(
+                f"{name}: demonstration {m} has a non-finite value ({x[t, j]}) at sample {t}, "
+                f"dimension {j}"
+            )
+        out.append(np.ascontiguousarray(x))
+    return out
+
+
+def as_weights(sample_weight, lengths: Sequence[int]) -> list[np.ndarray]:
+    """Expand ``sample_weight`` to one ``(T_m,)`` float64 array per demonstration.
+
+    Parameters
+    ----------
+    sample_weight : None, sequence of scalars, or sequence of (T_m,) arrays
+        ``None`` means unit weights; a scalar weights a whole demonstration; an array weights each sample.
+        A single demonstration may also be given a bare scalar or (T,) array.
+    lengths : sequence of int
+        Number of samples of each demonstration.
+
+    Raises
+    ------
+    ValueError
+        On a wrong count or length, a negative or non-finite weight (naming demonstration and sample)
+        or weights that are zero everywhere.
+    """
+    if sample_weight is None:
+        return [np.ones(n) for n in lengths]
+    if len(lengths) == 1 and (np.isscalar(sample_weight) or np.ndim(sample_weight) == 1):
+        if np.isscalar(sample_weight) or len(sample_weight) == lengths[0]:
+            sample_weight = [sample_weight]
+    if np.isscalar(sample_weight):
+        raise ValueError("sample_weight must hold one entry per demonstration, got a scalar")
+    weights = list(sample_weight)
+    if len(weights) != len(lengths):
+        raise ValueError(
+            f"sample_weight has {len(weights)} entries for {len(lengths)} demonstrations"
+        )
+    out = []
+    for m, (w, n) in enumerate(zip(weights, lengths, strict=True)):
+        w = np.asarray(w, dtype=np.float64)
+        if w.ndim == 0:
+            w = np.full(n, float(w))
+        elif w.ndim != 1 or w.shape[0] != n:
+            raise ValueError(
+                f"sample_weight of demonstration {m} has shape {w.shape}, expected a scalar or ({n},)"
+            )
+        bad = ~np.isfinite(w) | (w < 0)
+        if bad.any():
+            t = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"sample_weight of demonstration {m} is negative or non-finite ({w[t]}) at sample {t}"
+            )
+        out.append(w)
+    if not any(w.any() for w in out):
+        raise ValueError("sample_weight is zero for every sample of every demonstration")
+    return out
+
+
+def check_n_states(n_states: int, n_samples: int) -> None:
+    """Refuse more states than (weighted) samples to place them on."""
+    if not isinstance(n_states, (int, np.integer)) or n_states < 1:
+        raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
+    if n_states > n_samples:
+        raise ValueError(
+            f"n_states={n_states} exceeds the {n_samples} samples with non-zero weight"
+        )

@@ -1,0 +1,274 @@
+"""Pieces shared by the Gaussian-emission estimators: convergence monitor, initialisation, weighted
+sufficient statistics and the M-step of the emission parameters (NetLfD Eq. 6-7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.cluster import KMeans
+
+from netlfd.models import gaussian
+from netlfd.models._validation import as_sequences, as_weights, check_n_states
+
+COVARIANCE_TYPES = ("full", "diag")
+INITS = ("kmeans", "kbins", "random")
+
+
+@dataclass
+class Monitor:
+    """Objective per EM iteration and whether the tolerance was reached.
+
+    ``history[k]`` is the objective evaluated in the E-step of iteration ``k``, i.e. with the parameters
+    before that iteration's M-step (as hmmlearn records it). Which objective it is depends on the model
+    and is stated in the model's docstring.
+    """
+
+    tol: float
+    n_iter: int
+    history: list[float] = field(default_factory=list)
+    converged: bool = False
+
+    def report(self, value: float) -> None:
+        """Record one iteration's objective and update :attr:`converged`."""
+        self.history.append(float(value))
+        if len(self.history) >= 2 and abs(self.history[-1] - self.history[-2]) < self.tol:
+            self.converged = True
+
+    @property
+    def iterations(self) -> int:
+        """Number of iterations run."""
+        return len(self.history)
+
+
+class EmissionStats:
+    """Weighted sufficient statistics of Gaussian emissions, centred on reference points.
+
+    Centring on the previous means keeps the covariance update accurate when the data lie far from the
+    origin (it avoids subtracting two large second moments).
+    """
+
+    def __init__(self, centres: np.ndarray, diag: bool) -> None:
+        n_states, n_features = centres.shape
+        self.centres = centres
+        self.diag = diag
+        self.mass = np.zeros(n_states)
+        self.first = np.zeros((n_states, n_features))
+        self.second = (
+            np.zeros((n_states, n_features))
+            if diag
+            else np.zeros((n_states, n_features, n_features))
+        )
+
+    def add(self, X: np.ndarray, resp: np.ndarray) -> None:
+        """Add samples ``X (T, D)`` with weighted responsibilities ``resp (T, K)`` (``w_t * gamma_t``)."""
+        self.mass += resp.sum(axis=0)
+        for k in range(self.centres.shape[0]):
+            centred = X - self.centres[k]
+            weighted = centred * resp[:, k : k + 1]
+            self.first[k] += weighted.sum(axis=0)
+            if self.diag:
+                self.second[k] += (weighted * centred).sum(axis=0)
+            else:
+                self.second[k] += weighted.T @ centred
+
+
+class GaussianEmissionModel(BaseEstimator):
+    """Base of models whose states emit full or diagonal Gaussians.
+
+    Subclasses implement the latent structure (mixture weights, Markov chain, durations); this class owns
+    initialisation, log-emission densities and the weighted M-step of means and covariances.
+    """
+
+    _emission_letters = "mc"
+
+    def _check_hyper_parameters(self) -> None:
+        if self.covariance_type not in COVARIANCE_TYPES:
+            raise ValueError(
+                f"covariance_type must be one of {COVARIANCE_TYPES}, got {self.covariance_type!r}"
+            )
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
+        if self.reg_covar < 0:
+            raise ValueError(f"reg_covar must be non-negative, got {self.reg_covar}")
+        if self.n_iter < 0:
+            raise ValueError(f"n_iter must be non-negative, got {self.n_iter}")
+
+    # -- input --------------------------------------------------------------------------------
+    def _prepare(self, X, sample_weight, min_length: int) -> tuple[list, list]:
+        seqs = as_sequences(X, min_length=min_length)
+        weights = as_weights(sample_weight, [len(x) for x in seqs])
+        check_n_states(self.n_states, int(sum(np.count_nonzero(w) for w in weights)))
+        self.n_features_in_ = seqs[0].shape[1]
+        return seqs, weights
+
+    def _check_fitted_input(self, X, min_length: int = 1) -> list[np.ndarray]:
+        if not hasattr(self, "means_"):
+            raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")
+        return as_sequences(X, n_features=self.means_.shape[1], min_length=min_length)
+
+    # -- emissions ----------------------------------------------------------------------------
+    def _log_emission(self, X: np.ndarray) -> np.ndarray:
+        return gaussian.log_density(X, self.means_, self.covariances_)
+
+    def log_emission(self, X: np.ndarray) -> np.ndarray:
+        """Log-density of each sample under each state's Gaussian.
+
+        Parameters
+        ----------
+        X : (T, D) array
+
+        Returns
+        -------
+        (T, n_states) array of ``log N(x_t | mu_i, Sigma_i)``.
+        """
+        (x,) = self._check_fitted_input([X])
+        return self._log_emission(x)
+
+    def _regularised(self, covariances: np.ndarray) -> np.ndarray:
+        out = covariances + self.reg_covar * np.eye(covariances.shape[-1])
+        return 0.5 * (out + out.transpose(0, 2, 1))
+
+    def _init_emissions(self, seqs: list, weights: list, rng: np.random.Generator) -> None:
+        """Initial means and covariances, for the letters of ``init_params`` only."""
+        letters = self.init_params
+        if "m" not in letters and not hasattr(self, "means_"):
+            raise ValueError("means_ must be set before fit when 'm' is not in init_params")
+        if "c" not in letters and not hasattr(self, "covariances_"):
+            raise ValueError("covariances_ must be set before fit when 'c' is not in init_params")
+        if "m" not in letters:
+            self.means_ = np.array(self.means_, dtype=np.float64)
+            if self.means_.shape != (self.n_states, self.n_features_in_):
+                raise ValueError(
+                    f"means_ has shape {self.means_.shape}, "
+                    f"expected ({self.n_states}, {self.n_features_in_})"
+                )
+        if "m" not in letters and "c" not in letters:
+            return
+        X = np.concatenate(seqs)
+        w = np.concatenate(weights)
+        labels = self._initial_labels(seqs, weights, rng)
+        keep = w > 0
+        X, w, labels = X[keep], w[keep], labels[keep]
+        global_cov = np.atleast_2d(np.cov(X.T, aweights=w)) if len(X) > 1 else np.eye(X.shape[1])
+        means = np.empty((self.n_states, X.shape[1]))
+        covs = np.empty((self.n_states, X.shape[1], X.shape[1]))
+        for k in range(self.n_states):
+            members = labels == k
+            if w[members].sum() <= 0:
+                means[k] = X[rng.integers(len(X))]
+                covs[k] = global_cov
+                continue
+            means[k] = np.average(X[members], axis=0, weights=w[members])
+            covs[k] = (
+                np.atleast_2d(np.cov(X[members].T, aweights=w[members], bias=True))
+                if members.sum() > 1
+                else global_cov
+            )
+        if "m" in letters:
+            self.means_ = means
+        if "c" in letters:
+            if "m" not in letters:
+                covs = self._covariances_around(X, w, labels, global_cov)
+            if self.covariance_type == "diag":
+                covs = covs * np.eye(X.shape[1])
+            self.covariances_ = self._regularised(covs)
+
+    def _covariances_around(self, X, w, labels, fallback) -> np.ndarray:
+        """Covariances of each state's samples around the given (fixed) means."""
+        covs = np.empty((self.n_states, X.shape[1], X.shape[1]))
+        for k in range(self.n_states):
+            members = labels == k
+            if w[members].sum() <= 0:
+                covs[k] = fallback
+                continue
+            diff = X[members] - self.means_[k]
+            covs[k] = (diff * w[members, None]).T @ diff / w[members].sum()
+        return covs
+
+    def _initial_labels(self, seqs: list, weights: list, rng: np.random.Generator) -> np.ndarray:
+        """Hard state labels of all stacked samples that seed the initial Gaussians."""
+        X = np.concatenate(seqs)
+        w = np.concatenate(weights)
+        if "m" not in self.init_params:
+            # Fixed means: each sample belongs to its nearest mean.
+            dist = ((X[:, None, :] - self.means_[None]) ** 2).sum(axis=2)
+            return dist.argmin(axis=1)
+        if self.init == "kbins":
+            return np.concatenate(
+                [
+                    np.minimum(np.arange(len(x)) * self.n_states // len(x), self.n_states - 1)
+                    for x in seqs
+                ]
+            )
+        keep = w > 0
+        if self.init == "random":
+            picks = rng.choice(np.flatnonzero(keep), size=self.n_states, replace=False)
+            dist = ((X[:, None, :] - X[picks][None]) ** 2).sum(axis=2)
+            return dist.argmin(axis=1)
+        kmeans = KMeans(
+            n_clusters=self.n_states, n_init=4, random_state=int(rng.integers(2**31 - 1))
+        ).fit(X[keep], sample_weight=w[keep])
+        labels = kmeans.predict(X)
+        # Number clusters by their mean phase in the demonstrations, so state 0 tends to come first:
+        # the order a left-right model needs, harmless for the others.
+        phase = np.concatenate([np.linspace(0.0, 1.0, len(x)) for x in seqs])
+        order = np.argsort(
+            [
+                np.average(phase[labels == k], weights=w[labels == k] + 1e-300)
+                for k in range(self.n_states)
+            ]
+        )
+        return np.argsort(order)[labels]
+
+    def _m_step_emissions(self, stats: EmissionStats) -> None:
+        """Weighted means (Eq. 6) and covariances (Eq. 7) for the letters of ``params``."""
+        seen = stats.mass > 1e-12 * max(stats.mass.max(), 1e-300)
+        mass = np.where(seen, stats.mass, 1.0)
+        if "m" in self.params:
+            means = stats.centres + stats.first / mass[:, None]
+            self.means_ = np.where(seen[:, None], means, self.means_)
+        if "c" not in self.params:
+            return
+        shift = self.means_ - stats.centres  # new (or fixed) means relative to the centring points
+        if self.covariance_type == "diag":
+            var = (
+                stats.second - 2.0 * shift * stats.first + stats.mass[:, None] * shift**2
+            ) / mass[:, None]
+            covs = np.einsum("kd,de->kde", var, np.eye(var.shape[1]))
+        else:
+            cross = shift[:, :, None] * stats.first[:, None, :]
+            covs = (
+                stats.second
+                - cross
+                - cross.transpose(0, 2, 1)
+                + stats.mass[:, None, None] * shift[:, :, None] * shift[:, None, :]
+            ) / mass[:, None, None]
+        self.covariances_ = np.where(
+            seen[:, None, None], self._regularised(covs), self.covariances_
+        )
+
+    def _n_emission_parameters(self) -> int:
+        d = self.means_.shape[1]
+        n = 0
+        if "m" in self.params:
+            n += self.n_states * d
+        if "c" in self.params:
+            n += self.n_states * (d if self.covariance_type == "diag" else d * (d + 1) // 2)
+        return n
+
+    # -- model selection ----------------------------------------------------------------------
+    def n_parameters(self) -> int:
+        """Number of free parameters that ``fit`` learns (for BIC/AIC)."""
+        raise NotImplementedError
+
+    def bic(self, X) -> float:
+        """Bayesian information criterion ``-2 log L + p log N`` (N = number of samples); lower is better."""
+        seqs = self._check_fitted_input(X)
+        n_samples = sum(len(x) for x in seqs)
+        return -2.0 * self.score(seqs) + self.n_parameters() * np.log(n_samples)
+
+    def aic(self, X) -> float:
+        """Akaike information criterion ``-2 log L + 2 p``; lower is better."""
+        return -2.0 * self.score(X) + 2.0 * self.n_parameters()

@@ -1,0 +1,88 @@
+"""Gaussian mixture regression on any fitted Gaussian-state model."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from netlfd.models import gaussian
+
+
+class GMR:
+    """Conditional distribution ``p(x_out | x_in)`` of a GaussianMixture, GaussianHMM or HSMM.
+
+    Responsibilities ``h_k(x_in) ∝ pi_k N(x_in | mu_k^in, Sigma_k^in)`` are normalised in log space, so an
+    input far from the data still gives a finite, well-defined prediction (the nearest component in
+    Mahalanobis terms wins) instead of 0/0. ``pi_k`` are the model's ``mixture_weights_`` (mixture
+    weights, or the training occupancy of the HMM states). Reproduction with an HSMM passes the forward
+    variable as ``activations`` instead.
+
+    Parameters
+    ----------
+    model : fitted model with ``means_ (K, D)``, ``covariances_ (K, D, D)`` and ``mixture_weights_ (K,)``
+    in_dims, out_dims : sequences of int
+        Input and output dimensions (disjoint).
+    """
+
+    def __init__(self, model, in_dims, out_dims) -> None:
+        self.model = model
+        self.in_dims = np.atleast_1d(np.asarray(in_dims, dtype=np.int64))
+        self.out_dims = np.atleast_1d(np.asarray(out_dims, dtype=np.int64))
+        n_features = model.means_.shape[1]
+        for name, dims in (("in_dims", self.in_dims), ("out_dims", self.out_dims)):
+            if dims.size == 0 or dims.min() < 0 or dims.max() >= n_features:
+                raise ValueError(
+                    f"{name} must index the model's {n_features} dimensions, got {dims}"
+                )
+        if np.intersect1d(self.in_dims, self.out_dims).size:
+            raise ValueError("in_dims and out_dims overlap")
+
+    def responsibilities(self, x_in: np.ndarray) -> np.ndarray:
+        """Component responsibilities ``(N, K)`` for inputs ``(N, len(in_dims))``."""
+        x_in = self._check_input(x_in)
+        means = self.model.means_[:, self.in_dims]
+        covs = self.model.covariances_[:, self.in_dims][:, :, self.in_dims]
+        log_w = np.log(np.maximum(self.model.mixture_weights_, 1e-300))
+        return gaussian.log_normalize(gaussian.log_density(x_in, means, covs) + log_w, axis=1)
+
+    def predict(
+        self, x_in: np.ndarray, activations: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Conditional mean and covariance for each input row.
+
+        Parameters
+        ----------
+        x_in : (N, len(in_dims)) array (a 1-D array is read as N scalar inputs when there is one in_dim)
+        activations : (N, K) array, optional
+            State weights to use instead of the responsibilities (e.g. the HSMM forward variable).
+
+        Returns
+        -------
+        means : (N, len(out_dims)) array
+        covariances : (N, len(out_dims), len(out_dims)) array (law of total covariance)
+        """
+        x_in = self._check_input(x_in)
+        h = self.responsibilities(x_in) if activations is None else np.asarray(activations, float)
+        if h.shape != (len(x_in), self.model.means_.shape[0]):
+            raise ValueError(
+                f"activations have shape {h.shape}, expected ({len(x_in)}, {self.model.means_.shape[0]})"
+            )
+        cond_means, cond_covs = gaussian.condition(
+            self.model.means_, self.model.covariances_, self.in_dims, self.out_dims, x_in
+        )
+        mean = np.einsum("nk,nko->no", h, cond_means)
+        second = np.einsum("nk,koq->noq", h, cond_covs) + np.einsum(
+            "nk,nko,nkq->noq", h, cond_means, cond_means
+        )
+        cov = second - mean[:, :, None] * mean[:, None, :]
+        return mean, 0.5 * (cov + cov.transpose(0, 2, 1))
+
+    def _check_input(self, x_in: np.ndarray) -> np.ndarray:
+        x_in = np.asarray(x_in, dtype=np.float64)
+        if x_in.ndim == 1 and len(self.in_dims) == 1:
+            x_in = x_in[:, None]
+        if x_in.ndim != 2 or x_in.shape[1] != len(self.in_dims):
+            raise ValueError(f"x_in must have shape (N, {len(self.in_dims)}), got {x_in.shape}")
+        bad = ~np.isfinite(x_in)
+        if bad.any():
+            raise ValueError(f"x_in has a non-finite value at row {np.argwhere(bad)[0][0]}")
+        return x_in

@@ -1,0 +1,226 @@
+"""Weighted Gaussian hidden Markov model (WHMM, NetLfD Eq. 3-7)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from netlfd.models import _inference
+from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor
+
+TOPOLOGIES = ("full", "left-right")
+
+
+def _log(p: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.log(p)
+
+
+class GaussianHMM(GaussianEmissionModel):
+    """Gaussian HMM learned by reliability-weighted Baum-Welch.
+
+    The E-step is the usual forward-backward. The M-step maximises NetLfD's Q_w (Eq. 3) for the
+    posteriors of that E-step: priors weighted by ``w_{m,1}`` (Eq. 4), transitions by
+    ``w_{m,t} w_{m,t+1}`` (Eq. 5), means and covariances by ``w_{m,t}`` (Eq. 6-7).
+
+    ``monitor_.history`` records ``sum_m wbar_m log p(X_m | theta)`` with ``wbar_m`` the mean weight of
+    demonstration m, evaluated before each M-step. With unit weights this is the log-likelihood, which
+    Baum-Welch never decreases. With other weights the iteration is no EM of any likelihood (transitions are
+    weighted by products of weights), so the history is a diagnostic that may go down; the stopping rule
+    ``|change| < tol`` still applies.
+
+    Parameters
+    ----------
+    n_states : int
+    covariance_type : {"full", "diag"}
+        ``covariances_`` is always stored as ``(K, D, D)``.
+    reg_covar : float
+        Added to covariance diagonals after each M-step.
+    n_iter, tol : int, float
+        Iteration cap and stopping tolerance on the change of the monitored objective.
+    init : {"kmeans", "kbins", "random"}
+        Initial Gaussians: k-means (clusters numbered by mean phase), equal time segments per
+        demonstration, or random samples as means.
+    params, init_params : str
+        Letters of what is learned / initialised: ``s`` start probabilities, ``t`` transitions, ``m``
+        means, ``c`` covariances. A letter absent from ``init_params`` requires the attribute to be set
+        before ``fit`` (e.g. oHMM-PA's key points as fixed means: ``params="stc", init_params="sc"``).
+    topology : {"full", "left-right"}
+        Initial transition structure. Zero transitions stay zero under EM, so "left-right" stays
+        left-right (each state to itself or the next, the last one absorbing).
+    random_state : int or None
+
+    Attributes
+    ----------
+    startprob_ : (K,) array
+    transmat_ : (K, K) array, rows sum to 1
+    means_ : (K, D) array
+    covariances_ : (K, D, D) array
+    state_occupancy_ : (K,) array, weighted share of the training samples each state explains
+    monitor_ : Monitor
+    """
+
+    def __init__(
+        self,
+        n_states: int = 1,
+        covariance_type: str = "full",
+        reg_covar: float = 1e-6,
+        n_iter: int = 100,
+        tol: float = 1e-4,
+        init: str = "kmeans",
+        params: str = "stmc",
+        init_params: str = "stmc",
+        topology: str = "full",
+        random_state: int | None = None,
+    ) -> None:
+        self.n_states = n_states
+        self.covariance_type = covariance_type
+        self.reg_covar = reg_covar
+        self.n_iter = n_iter
+        self.tol = tol
+        self.init = init
+        self.params = params
+        self.init_params = init_params
+        self.topology = topology
+        self.random_state = random_state
+
+    # -- fitting ------------------------------------------------------------------------------
+    def fit(self, X, sample_weight=None) -> GaussianHMM:
+        """Fit to demonstrations.
+
+        Parameters
+        ----------
+        X : (T, D) array or list of (T_m, D) arrays
+        sample_weight : None, one scalar per demonstration, or one (T_m,) array per demonstration
+        """
+        self._check_hyper_parameters()
+        if self.topology not in TOPOLOGIES:
+            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
+        seqs, weights = self._prepare(X, sample_weight, min_length=2)
+        self._em(seqs, weights)
+        return self
+
+    def _em(self, seqs: list, weights: list) -> None:
+        rng = np.random.default_rng(self.random_state)
+        self._init_emissions(seqs, weights, rng)
+        self._init_chain(seqs)
+        self.monitor_ = Monitor(self.tol, self.n_iter)
+        for _ in range(self.n_iter):
+            objective, stats = self._e_step(seqs, weights)
+            self.monitor_.report(objective)
+            self._m_step(stats)
+            if self.monitor_.converged:
+                break
+        self.state_occupancy_ = self._e_step(seqs, weights)[1]["emission"].mass
+        self.state_occupancy_ = self.state_occupancy_ / self.state_occupancy_.sum()
+
+    def _init_chain(self, seqs: list) -> None:
+        k = self.n_states
+        if "s" in self.init_params:
+            self.startprob_ = np.full(k, 1.0 / k) if self.topology == "full" else np.eye(k)[0]
+        if "t" in self.init_params:
+            if self.topology == "full":
+                self.transmat_ = np.full((k, k), 1.0 / k)
+            else:
+                mean_len = np.mean([len(x) for x in seqs])
+                stay = float(np.clip(1.0 - k / mean_len, 0.5, 0.99))
+                self.transmat_ = np.eye(k) * stay + np.eye(k, k=1) * (1.0 - stay)
+                self.transmat_[-1, -1] = 1.0
+        for name, shape in (("startprob_", (k,)), ("transmat_", (k, k))):
+            if not hasattr(self, name):
+                raise ValueError(
+                    f"{name} must be set before fit when its letter is not in init_params"
+                )
+            value = np.array(getattr(self, name), dtype=np.float64)
+            if value.shape != shape:
+                raise ValueError(f"{name} has shape {value.shape}, expected {shape}")
+            if (value < 0).any() or not np.allclose(value.sum(axis=-1), 1.0):
+                raise ValueError(f"{name} must be non-negative and sum to 1 (per row)")
+            setattr(self, name, value)
+
+    def _forward_backward(self, log_frameprob: np.ndarray, trans_weight: np.ndarray):
+        log_lik, post, xi = _inference.forward_backward_scaled(
+            self.startprob_, self.transmat_, log_frameprob, trans_weight
+        )
+        if not np.isfinite(log_lik):  # a scaling factor underflowed: redo in log space
+            log_lik, post, xi = _inference.forward_backward_log(
+                _log(self.startprob_), _log(self.transmat_), log_frameprob, trans_weight
+            )
+        return log_lik, post, xi
+
+    def _e_step(self, seqs: list, weights: list) -> tuple[float, dict]:
+        k = self.n_states
+        stats = {
+            "start": np.zeros(k),
+            "start_mass": 0.0,
+            "trans": np.zeros((k, k)),
+            "emission": EmissionStats(self.means_.copy(), self.covariance_type == "diag"),
+        }
+        objective = 0.0
+        for x, w in zip(seqs, weights, strict=True):
+            log_lik, post, xi = self._forward_backward(self._log_emission(x), w[:-1] * w[1:])
+            if not np.isfinite(log_lik):
+                raise FloatingPointError("a demonstration has zero likelihood under the model")
+            objective += w.mean() * log_lik
+            stats["start"] += w[0] * post[0]
+            stats["start_mass"] += w[0]
+            stats["trans"] += xi
+            stats["emission"].add(x, post * w[:, None])
+        return objective, stats
+
+    def _m_step(self, stats: dict) -> None:
+        if "s" in self.params and stats["start_mass"] > 0:
+            self.startprob_ = stats["start"] / stats["start_mass"]
+        if "t" in self.params:
+            rows = stats["trans"].sum(axis=1, keepdims=True)
+            self.transmat_ = np.where(
+                rows > 0, stats["trans"] / np.where(rows > 0, rows, 1), self.transmat_
+            )
+        self._m_step_emissions(stats["emission"])
+
+    # -- inference ----------------------------------------------------------------------------
+    def score(self, X) -> float:
+        """Total log-likelihood ``sum_m log p(X_m)`` of one or several demonstrations."""
+        seqs = self._check_fitted_input(X)
+        return float(
+            sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs)
+        )
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Smoothed state posteriors ``gamma_t(i)`` of one ``(T, D)`` demonstration, ``(T, K)``."""
+        (x,) = self._check_fitted_input([X])
+        return self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[1]
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Viterbi state path ``(T,)`` of one ``(T, D)`` demonstration."""
+        (x,) = self._check_fitted_input([X])
+        return _inference.viterbi(
+            _log(self.startprob_), _log(self.transmat_), self._log_emission(x)
+        )[1]
+
+    def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
+        """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""
+        rng = np.random.default_rng(random_state)
+        states = np.empty(n_steps, dtype=np.int64)
+        states[0] = rng.choice(self.n_states, p=self.startprob_)
+        for t in range(1, n_steps):
+            states[t] = rng.choice(self.n_states, p=self.transmat_[states[t - 1]])
+        return self._sample_emissions(states, rng), states
+
+    def _sample_emissions(self, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        chol = np.linalg.cholesky(self.covariances_)
+        noise = rng.standard_normal((len(states), self.means_.shape[1]))
+        return self.means_[states] + np.einsum("nij,nj->ni", chol[states], noise)
+
+    @property
+    def mixture_weights_(self) -> np.ndarray:
+        """State weights used by GMR: the share of the training data each state explains."""
+        return self.state_occupancy_
+
+    def n_parameters(self) -> int:
+        """Number of free parameters learned by ``fit`` (structural zeros of transmat not counted)."""
+        n = self._n_emission_parameters()
+        if "s" in self.params:
+            n += int((self.startprob_ > 0).sum()) - 1
+        if "t" in self.params:
+            n += int((self.transmat_ > 0).sum()) - self.n_states
+        return n

@@ -1,0 +1,211 @@
+"""Weighted hidden semi-Markov model (WHSMM) with Gaussian state durations."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import logsumexp
+from scipy.stats import norm
+
+from netlfd.models import _inference
+from netlfd.models.hmm import GaussianHMM, _log
+
+
+def state_runs(path: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Maximal runs of equal states in a path.
+
+    Returns
+    -------
+    states, starts, lengths : (R,) int arrays; run r covers samples ``starts[r] .. starts[r]+lengths[r]-1``.
+    """
+    change = np.flatnonzero(np.diff(path)) + 1
+    starts = np.concatenate([[0], change])
+    lengths = np.diff(np.concatenate([starts, [len(path)]]))
+    return path[starts], starts, lengths
+
+
+class HSMM(GaussianHMM):
+    """Hidden semi-Markov model learned as in NetLfD Sec. III-B (WHSMM with weights).
+
+    ``fit`` runs the weighted Baum-Welch of :class:`GaussianHMM`, then estimates a Gaussian duration per
+    state from the Viterbi paths of the demonstrations: every run of a state, the first and the last one
+    included, counts with its exact length in samples and with the mean sample weight over the run. The
+    semi-Markov transitions are the HMM transitions without self-loops, renormalised; a state with no
+    way out (the end of a left-right model) is absorbing.
+
+    Parameters
+    ----------
+    min_duration_std : float
+        Floor of the duration standard deviations, in samples (a state seen once has no spread).
+    max_duration : int or None
+        Longest duration the forward variable considers. ``None`` derives it from the learned durations:
+        ``ceil(max_i(mu_i + 4 sigma_i))``, independent of the horizon.
+    Other parameters as :class:`GaussianHMM`.
+
+    Attributes
+    ----------
+    duration_means_, duration_stds_ : (K,) arrays, in samples
+    transmat_ : (K, K) array, zero diagonal except absorbing states
+    max_duration_ : int
+    """
+
+    def __init__(
+        self,
+        n_states: int = 1,
+        covariance_type: str = "full",
+        reg_covar: float = 1e-6,
+        n_iter: int = 100,
+        tol: float = 1e-4,
+        init: str = "kmeans",
+        params: str = "stmc",
+        init_params: str = "stmc",
+        topology: str = "full",
+        min_duration_std: float = 1.0,
+        max_duration: int | None = None,
+        random_state: int | None = None,
+    ) -> None:
+        super().__init__(
+            n_states=n_states,
+            covariance_type=covariance_type,
+            reg_covar=reg_covar,
+            n_iter=n_iter,
+            tol=tol,
+            init=init,
+            params=params,
+            init_params=init_params,
+            topology=topology,
+            random_state=random_state,
+        )
+        self.min_duration_std = min_duration_std
+        self.max_duration = max_duration
+
+    def _em(self, seqs: list, weights: list) -> None:
+        super()._em(seqs, weights)
+        self._fit_durations(seqs, weights)
+
+    def _fit_durations(self, seqs: list, weights: list) -> None:
+        log_start, log_trans = _log(self.startprob_), _log(self.transmat_)
+        lengths = [[] for _ in range(self.n_states)]
+        run_weights = [[] for _ in range(self.n_states)]
+        for x, w in zip(seqs, weights, strict=True):
+            path = _inference.viterbi(log_start, log_trans, self._log_emission(x))[1]
+            for state, start, length in zip(*state_runs(path), strict=True):
+                lengths[state].append(length)
+                run_weights[state].append(w[start : start + length].mean())
+        fallback = np.mean([len(x) for x in seqs]) / self.n_states
+        self.duration_means_ = np.full(self.n_states, fallback)
+        self.duration_stds_ = np.full(self.n_states, max(fallback / 2.0, self.min_duration_std))
+        for k in range(self.n_states):
+            w = np.asarray(run_weights[k])
+            if w.sum() <= 0:
+                continue
+            d = np.asarray(lengths[k], dtype=np.float64)
+            mean = np.average(d, weights=w)
+            self.duration_means_[k] = mean
+            self.duration_stds_[k] = max(
+                np.sqrt(np.average((d - mean) ** 2, weights=w)), self.min_duration_std
+            )
+        trans = self.transmat_ * (1.0 - np.eye(self.n_states))
+        rows = trans.sum(axis=1)
+        absorbing = rows <= 1e-12
+        trans[absorbing] = np.eye(self.n_states)[absorbing]
+        self.transmat_ = trans / trans.sum(axis=1, keepdims=True)
+        self.max_duration_ = int(
+            self.max_duration
+            if self.max_duration is not None
+            else np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max())
+        )
+
+    # -- duration model -----------------------------------------------------------------------
+    def duration_log_pmf(self) -> tuple[np.ndarray, np.ndarray]:
+        """Discretised Gaussian durations on d = 1..max_duration_.
+
+        Returns
+        -------
+        log_pmf : (K, max_duration_) array, ``log p_i(d)`` normalised over the support
+        log_survival : (K, max_duration_) array, ``log P(d_i >= d)``
+        """
+        d = np.arange(1, self.max_duration_ + 1, dtype=np.float64)
+        log_pdf = norm.logpdf(
+            d[None, :], self.duration_means_[:, None], self.duration_stds_[:, None]
+        )
+        log_pmf = log_pdf - logsumexp(log_pdf, axis=1, keepdims=True)
+        # Survival by reversed cumulative log-sum-exp, so tails far from the mean stay finite.
+        log_survival = np.logaddexp.accumulate(log_pmf[:, ::-1], axis=1)[:, ::-1]
+        return log_pmf, log_survival
+
+    def _forward(self, log_frameprob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        log_pmf, log_survival = self.duration_log_pmf()
+        return _inference.hsmm_forward(
+            _log(self.startprob_), _log(self.transmat_), log_pmf, log_survival, log_frameprob
+        )
+
+    def forward_variable(
+        self, X: np.ndarray | None = None, n_steps: int | None = None
+    ) -> np.ndarray:
+        """State activations ``h_t(i) = P(z_t = i | x_1..x_t)`` from the explicit-duration forward variable.
+
+        Parameters
+        ----------
+        X : (T, D) array, optional
+            Observations. Without them the activations are the model's own prediction of the state at
+            each step (state-sequence generation for reproduction).
+        n_steps : int, optional
+            Horizon T when ``X`` is not given.
+
+        Returns
+        -------
+        (T, K) array, rows sum to 1.
+        """
+        if X is None:
+            if n_steps is None or n_steps < 1:
+                raise ValueError("forward_variable needs observations X or a positive n_steps")
+            log_frameprob = np.zeros((int(n_steps), self.n_states))
+        else:
+            (x,) = self._check_fitted_input([X])
+            log_frameprob = self._log_emission(x)
+        log_occ = self._forward(log_frameprob)[1]
+        return np.exp(log_occ - logsumexp(log_occ, axis=1, keepdims=True))
+
+    def score(self, X) -> float:
+        """Total HSMM log-likelihood of one or several demonstrations (last segment may continue)."""
+        seqs = self._check_fitted_input(X)
+        return float(sum(logsumexp(self._forward(self._log_emission(x))[1][-1]) for x in seqs))
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Most likely segmentation (explicit-duration Viterbi), ``(T,)`` states."""
+        (x,) = self._check_fitted_input([X])
+        log_pmf, log_survival = self.duration_log_pmf()
+        return _inference.hsmm_viterbi(
+            _log(self.startprob_),
+            _log(self.transmat_),
+            log_pmf,
+            log_survival,
+            self._log_emission(x),
+        )[1]
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Filtered state activations of one demonstration (see :meth:`forward_variable`)."""
+        return self.forward_variable(X)
+
+    def sample_states(self, n_steps: int, random_state=None) -> np.ndarray:
+        """Draw a state sequence of ``n_steps`` from priors, durations and transitions, ``(n_steps,)``."""
+        rng = np.random.default_rng(random_state)
+        pmf = np.exp(self.duration_log_pmf()[0])
+        states = np.empty(n_steps, dtype=np.int64)
+        t, state = 0, rng.choice(self.n_states, p=self.startprob_)
+        while t < n_steps:
+            duration = 1 + rng.choice(self.max_duration_, p=pmf[state] / pmf[state].sum())
+            states[t : t + duration] = state
+            t += duration
+            state = rng.choice(self.n_states, p=self.transmat_[state])
+        return states
+
+    def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
+        """Draw observations ``(n_steps, D)`` and their states ``(n_steps,)``."""
+        rng = np.random.default_rng(random_state)
+        states = self.sample_states(n_steps, rng)
+        return self._sample_emissions(states, rng), states
+
+    def n_parameters(self) -> int:
+        """HMM parameters (without self-loops) plus a mean and a standard deviation per duration."""
+        return super().n_parameters() + 2 * self.n_states

@@ -1,1 +1,23 @@
-"""netlfd.control."""
+"""netlfd.control: LQT, attractor model, stiffness estimation, force/impedance step controllers."""
+
+from netlfd.control.attractor import (
+    derivatives,
+    estimate_state_stiffness,
+    estimate_stiffness,
+    virtual_attractor,
+)
+from netlfd.control.force import DirectForceController
+from netlfd.control.lqt import LQT, LQTTracker, integrator_chain
+from netlfd.control.variable_impedance import VariableImpedanceController
+
+__all__ = [
+    "LQT",
+    "DirectForceController",
+    "LQTTracker",
+    "VariableImpedanceController",
+    "derivatives",
+    "estimate_state_stiffness",
+    "estimate_stiffness",
+    "integrator_chain",
+    "virtual_attractor",
+]

@@ -96,6 +96,11 @@ class GaussianEmissionModel(BaseEstimator):
             raise ValueError(f"n_iter must be non-negative, got {self.n_iter}")
 
     # -- input --------------------------------------------------------------------------------
+    @staticmethod
+    def _mean_length(seqs: list, weights: list) -> float:
+        """Mean length of the demonstrations that carry weight (zero-weight ones count as absent)."""
+        return float(np.mean([len(x) for x, w in zip(seqs, weights, strict=True) if w.any()]))
+
     def _prepare(self, X, sample_weight, min_length: int) -> tuple[list, list]:
         seqs = as_sequences(X, min_length=min_length)
         weights = as_weights(sample_weight, [len(x) for x in seqs])
@@ -213,12 +218,10 @@ class GaussianEmissionModel(BaseEstimator):
         labels = kmeans.predict(X)
         # Number clusters by their mean phase in the demonstrations, so state 0 tends to come first:
         # the order a left-right model needs, harmless for the others.
-        phase = np.concatenate([np.linspace(0.0, 1.0, len(x)) for x in seqs])
+        phase = np.concatenate([np.linspace(0.0, 1.0, len(x)) for x in seqs])[keep]
+        kept = labels[keep]
         order = np.argsort(
-            [
-                np.average(phase[labels == k], weights=w[labels == k] + 1e-300)
-                for k in range(self.n_states)
-            ]
+            [np.average(phase[kept == k], weights=w[keep][kept == k]) for k in range(self.n_states)]
         )
         return np.argsort(order)[labels]
 

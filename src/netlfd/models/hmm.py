@@ -102,7 +102,7 @@ class GaussianHMM(GaussianEmissionModel):
     def _em(self, seqs: list, weights: list) -> None:
         rng = np.random.default_rng(self.random_state)
         self._init_emissions(seqs, weights, rng)
-        self._init_chain(seqs)
+        self._init_chain(seqs, weights)
         self.monitor_ = Monitor(self.tol, self.n_iter)
         for _ in range(self.n_iter):
             objective, stats = self._e_step(seqs, weights)
@@ -113,7 +113,7 @@ class GaussianHMM(GaussianEmissionModel):
         self.state_occupancy_ = self._e_step(seqs, weights)[1]["emission"].mass
         self.state_occupancy_ = self.state_occupancy_ / self.state_occupancy_.sum()
 
-    def _init_chain(self, seqs: list) -> None:
+    def _init_chain(self, seqs: list, weights: list) -> None:
         k = self.n_states
         if "s" in self.init_params:
             self.startprob_ = np.full(k, 1.0 / k) if self.topology == "full" else np.eye(k)[0]
@@ -121,7 +121,7 @@ class GaussianHMM(GaussianEmissionModel):
             if self.topology == "full":
                 self.transmat_ = np.full((k, k), 1.0 / k)
             else:
-                mean_len = np.mean([len(x) for x in seqs])
+                mean_len = self._mean_length(seqs, weights)
                 stay = float(np.clip(1.0 - k / mean_len, 0.5, 0.99))
                 self.transmat_ = np.eye(k) * stay + np.eye(k, k=1) * (1.0 - stay)
                 self.transmat_[-1, -1] = 1.0
@@ -157,6 +157,8 @@ class GaussianHMM(GaussianEmissionModel):
         }
         objective = 0.0
         for x, w in zip(seqs, weights, strict=True):
+            if not w.any():  # contributes nothing to Q_w: skip its forward-backward
+                continue
             log_lik, post, xi = self._forward_backward(self._log_emission(x), w[:-1] * w[1:])
             if not np.isfinite(log_lik):
                 raise FloatingPointError("a demonstration has zero likelihood under the model")

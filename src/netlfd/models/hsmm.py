@@ -91,7 +91,7 @@ class HSMM(GaussianHMM):
             for state, start, length in zip(*state_runs(path), strict=True):
                 lengths[state].append(length)
                 run_weights[state].append(w[start : start + length].mean())
-        fallback = np.mean([len(x) for x in seqs]) / self.n_states
+        fallback = self._mean_length(seqs, weights) / self.n_states
         self.duration_means_ = np.full(self.n_states, fallback)
         self.duration_stds_ = np.full(self.n_states, max(fallback / 2.0, self.min_duration_std))
         for k in range(self.n_states):

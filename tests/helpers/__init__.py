@@ -1,0 +1,1 @@
+"""Independent reference implementations shared by the tests (importable as ``helpers``)."""

@@ -1,0 +1,113 @@
+"""oHMM-PA decision latency: ``PathPlanner.next_state`` at N = 35, 82, 200 states, greedy and exact.
+
+Reference: the spec-literal pure-Python planner of ``tests/online/reference_planner.py`` (greedy),
+and the same Python candidate lists with scipy's breadth-first shortest paths (exact), measured in
+the same run.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+import time
+from types import SimpleNamespace
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from benchmarks._timing import report
+from netlfd.online.pathplan import PathPlanner
+
+_REF = pathlib.Path(__file__).resolve().parents[1] / "tests" / "online" / "reference_planner.py"
+
+
+def _reference_module():
+    spec = importlib.util.spec_from_file_location("reference_planner", _REF)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def key_point_model(n_states: int, n_demos: int = 5, seed: int = 0) -> tuple[SimpleNamespace, list]:
+    """An HMM tree like the key-point HMM: L chains from state 0, cross links, 9-D means."""
+    rng = np.random.default_rng(seed)
+    A = np.zeros((n_states, n_states))
+    chains = np.array_split(np.arange(1, n_states), n_demos)
+    means = np.zeros((n_states, 9))
+    finals = []
+    for chain in chains:
+        A[0, chain[0]] = 1.0 / n_demos
+        direction = rng.normal(size=9)
+        for q, s in enumerate(chain):
+            means[s] = means[0] + (q + 1) * 0.1 * direction + 0.02 * rng.normal(size=9)
+            if q + 1 < len(chain):
+                A[s, s], A[s, chain[q + 1]] = 0.9, 0.08
+                A[s, rng.integers(1, n_states)] += 0.02  # links between the demonstrations' branches
+            else:
+                A[s, s] = 1.0
+        finals.append(int(chain[-1]))
+    A /= A.sum(axis=1, keepdims=True)
+    covs = np.broadcast_to(0.01 * np.eye(9), (n_states, 9, 9)).copy()
+    return SimpleNamespace(transmat_=A, means_=means, covariances_=covs), finals
+
+
+def _walk(model, n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    states = rng.integers(0, len(model.means_), size=n)
+    return model.means_[states] + 0.01 * rng.normal(size=(n, 9))
+
+
+def _latencies(planner: PathPlanner, obs: np.ndarray) -> np.ndarray:
+    out = np.empty(len(obs))
+    for k, x in enumerate(obs):
+        if k % 20 == 0:
+            planner.reset()
+        t0 = time.perf_counter()
+        planner.next_state(x)
+        out[k] = time.perf_counter() - t0
+    return out
+
+
+def _reference_latencies(ref, planner: PathPlanner, obs: np.ndarray, method: str) -> np.ndarray:
+    A, means = planner.transmat, planner.means / np.max(np.abs(planner.means), axis=0)
+    dist = np.linalg.norm(means[:, None] - means[None], axis=-1)
+    finals = planner.final_states
+    out = np.empty(len(obs))
+    for k, x in enumerate(obs):
+        t0 = time.perf_counter()
+        sc = planner.current_state(x)
+        if method == "greedy":
+            ref.greedy_decision(sc, A, means, finals, [], planner.m, max_depth=len(A) + 1)
+        else:
+            excl = {sc}
+            rows, cols = [], []
+            for i in range(len(A)):
+                for j, _ in ref.candidates(i, A, dist, excl, planner.m, 1e-3):
+                    rows.append(i)
+                    cols.append(j)
+            graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=A.shape)
+            shortest_path(graph, unweighted=True, indices=finals, directed=False)
+        out[k] = time.perf_counter() - t0
+    return out
+
+
+def main() -> None:
+    ref = _reference_module()
+    for n in (35, 82, 100, 200):
+        mdl, finals = key_point_model(n)
+        for method in ("greedy", "exact"):
+            planner = PathPlanner(mdl, finals, n_demos=5, method=method)
+            _latencies(planner, _walk(mdl, 5, 1))  # compile / warm caches
+            lat = _latencies(planner, _walk(mdl, 2000, 2))
+            ref_lat = _reference_latencies(ref, planner, _walk(mdl, 20, 3), method)
+            for stat, q in (("median", 50), ("p99", 99)):
+                report(
+                    f"next_state {method} N={n} M={planner.m} {stat}",
+                    float(np.percentile(lat, q)),
+                    float(np.percentile(ref_lat, q)),
+                )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,258 @@
+"""Communication channel: delay profiles per direction, packet loss and communication interruptions.
+
+Delay model ([P] of the specification): a packet sent at tick ``k`` (time ``k dt``) arrives at
+``k dt + d(k dt)`` and is processed at the first tick at or after its arrival, at least one tick later:
+``arrival = k + max(1, ceil(d / dt))``. Lost packets (Bernoulli loss, or sent inside an interruption
+window) never arrive. Receivers keep the packet of the highest sequence number, so late packets overtaken
+by newer ones are discarded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "ConstantDelay",
+    "SinusoidalDelay",
+    "TraceDelay",
+    "Channel",
+    "delay_from_dict",
+    "arrival_ticks",
+]
+
+
+@dataclass(frozen=True)
+class ConstantDelay:
+    """Constant one-way delay ``d`` in s (>= 0)."""
+
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.delay) and self.delay >= 0):
+            raise ValueError(f"ConstantDelay: the delay must be finite and >= 0 s, got {self.delay}")
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """Delay in s at send times ``t`` (s), same shape."""
+        return np.full(np.shape(t), float(self.delay))
+
+    @property
+    def max_delay(self) -> float:
+        return float(self.delay)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "constant", "delay": float(self.delay)}
+
+
+@dataclass(frozen=True)
+class SinusoidalDelay:
+    """Sinusoidal delay ``d(t) = mean + amplitude sin(2 pi t / period + phase)``.
+
+    NetLfD: 0.15-0.45 s, period 15 s, phase ``0.7 pi j`` for demonstration ``j`` (see :meth:`netlfd`).
+    """
+
+    mean: float = 0.30
+    amplitude: float = 0.15
+    period: float = 15.0
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.period > 0 and self.amplitude >= 0):
+            raise ValueError("SinusoidalDelay: period > 0 and amplitude >= 0 are required")
+        if self.mean - self.amplitude < 0:
+            raise ValueError(
+                f"SinusoidalDelay: negative delays (mean {self.mean} - amplitude {self.amplitude} < 0)"
+            )
+
+    @classmethod
+    def netlfd(cls, demonstration: int = 0) -> SinusoidalDelay:
+        """The NetLfD time-varying delay for demonstration index ``j`` (phase ``0.7 pi j``)."""
+        return cls(0.30, 0.15, 15.0, 0.7 * math.pi * int(demonstration))
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return self.mean + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
+
+    @property
+    def max_delay(self) -> float:
+        return float(self.mean + self.amplitude)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": "sinusoidal",
+            "mean": float(self.mean),
+            "amplitude": float(self.amplitude),
+            "period": float(self.period),
+            "phase": float(self.phase),
+        }
+
+
+@dataclass(frozen=True)
+class TraceDelay:
+    """Trace-driven delay: linear interpolation of measured ``(times, delays)``, held beyond the ends.
+
+    Parameters
+    ----------
+    times : array_like, shape (N,)
+        Strictly increasing sample times, s.
+    delays : array_like, shape (N,)
+        Delays at those times, s (>= 0).
+    """
+
+    times: tuple[float, ...]
+    delays: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float).ravel()
+        d = np.asarray(self.delays, dtype=float).ravel()
+        if t.size == 0 or t.size != d.size:
+            raise ValueError(f"TraceDelay: times ({t.size}) and delays ({d.size}) must be non-empty, equal")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(d))):
+            raise ValueError("TraceDelay: times and delays must be finite")
+        if np.any(np.diff(t) <= 0):
+            raise ValueError("TraceDelay: times must be strictly increasing")
+        if np.any(d < 0):
+            i = int(np.argmax(d < 0))
+            raise ValueError(f"TraceDelay: negative delay {d[i]} s at sample {i}")
+        object.__setattr__(self, "times", tuple(t.tolist()))
+        object.__setattr__(self, "delays", tuple(d.tolist()))
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        return np.interp(np.asarray(t, dtype=float), self.times, self.delays)
+
+    @property
+    def max_delay(self) -> float:
+        return float(max(self.delays))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "trace", "times": list(self.times), "delays": list(self.delays)}
+
+
+DelayProfile = ConstantDelay | SinusoidalDelay | TraceDelay
+
+
+def delay_from_dict(d: dict[str, Any]) -> DelayProfile:
+    """Rebuild a delay profile from its ``to_dict()``."""
+    d = dict(d)
+    kind = d.pop("kind", None)
+    if kind == "constant":
+        return ConstantDelay(**d)
+    if kind == "sinusoidal":
+        return SinusoidalDelay(**d)
+    if kind == "trace":
+        return TraceDelay(tuple(d["times"]), tuple(d["delays"]))
+    raise ValueError(f"delay_from_dict: unknown delay kind {kind!r}")
+
+
+def _as_profile(delay: float | DelayProfile) -> DelayProfile:
+    if isinstance(delay, ConstantDelay | SinusoidalDelay | TraceDelay):
+        return delay
+    return ConstantDelay(float(delay))
+
+
+def arrival_ticks(delay_s: np.ndarray, dt: float) -> np.ndarray:
+    """Tick at which a packet sent at each tick is processed, ``k + max(1, ceil(d / dt))``.
+
+    Parameters
+    ----------
+    delay_s : ndarray, shape (T,)
+        Delay of a packet sent at tick ``k``, s.
+    dt : float
+        Tick period, s.
+
+    Returns
+    -------
+    arrival : ndarray of int64, shape (T,)
+    """
+    # Rounding first keeps 0.3 / 0.001 = 299.99999999999994 at 300 ticks.
+    lag = np.ceil(np.round(np.asarray(delay_s, dtype=float) / dt, 9)).astype(np.int64)
+    return np.arange(len(lag), dtype=np.int64) + np.maximum(lag, 1)
+
+
+@dataclass(frozen=True)
+class Channel:
+    """Bidirectional channel.
+
+    Parameters
+    ----------
+    forward : delay profile or float
+        Leader-to-follower (L2R) delay.
+    backward : delay profile or float, optional
+        Follower-to-leader (R2L) delay; ``None`` = the same profile as ``forward`` ([P] default: the delay
+        applies to each direction, round trip ``2 d``).
+    loss_l2r, loss_r2l : float
+        Bernoulli packet-loss probability in [0, 1) per direction.
+    interruptions : tuple of (t_start, t_end)
+        Communication outages in s: every packet sent inside a window is lost, both directions.
+    """
+
+    forward: DelayProfile | float = 0.0
+    backward: DelayProfile | float | None = None
+    loss_l2r: float = 0.0
+    loss_r2l: float = 0.0
+    interruptions: tuple[tuple[float, float], ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "forward", _as_profile(self.forward))
+        back = self.forward if self.backward is None else _as_profile(self.backward)
+        object.__setattr__(self, "backward", back)
+        for name in ("loss_l2r", "loss_r2l"):
+            p = getattr(self, name)
+            if not (0.0 <= p < 1.0):
+                raise ValueError(f"Channel.{name} must lie in [0, 1), got {p}")
+        windows = tuple((float(a), float(b)) for a, b in self.interruptions)
+        for i, (a, b) in enumerate(windows):
+            if not (0 <= a < b):
+                raise ValueError(f"Channel.interruptions[{i}] = ({a}, {b}): need 0 <= t_start < t_end")
+        object.__setattr__(self, "interruptions", windows)
+
+    @property
+    def max_delay(self) -> float:
+        """Largest one-way delay of either direction, s."""
+        return max(self.forward.max_delay, self.backward.max_delay)  # type: ignore[union-attr]
+
+    def schedule(self, n_ticks: int, dt: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Per-tick delays, arrival ticks and losses for ``n_ticks`` ticks.
+
+        Returns
+        -------
+        dict with ``delay_l2r``, ``delay_r2l`` (s, shape (T,)), ``arrival_l2r``, ``arrival_r2l`` (int64,
+        shape (T,), the nominal processing tick, loss ignored) and ``lost_l2r``, ``lost_r2l`` (bool, (T,)).
+        """
+        t = np.arange(n_ticks) * dt
+        out: dict[str, np.ndarray] = {}
+        outage = np.zeros(n_ticks, dtype=bool)
+        for a, b in self.interruptions:
+            outage |= (t >= a) & (t < b)
+        for name, prof, p in (
+            ("l2r", self.forward, self.loss_l2r),
+            ("r2l", self.backward, self.loss_r2l),
+        ):
+            d = prof(t)  # type: ignore[operator]
+            out[f"delay_{name}"] = d
+            out[f"arrival_{name}"] = arrival_ticks(d, dt)
+            lost = rng.random(n_ticks) < p if p > 0 else np.zeros(n_ticks, dtype=bool)
+            out[f"lost_{name}"] = lost | outage
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "forward": self.forward.to_dict(),  # type: ignore[union-attr]
+            "backward": self.backward.to_dict(),  # type: ignore[union-attr]
+            "loss_l2r": float(self.loss_l2r),
+            "loss_r2l": float(self.loss_r2l),
+            "interruptions": [list(w) for w in self.interruptions],
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Channel:
+        return cls(
+            forward=delay_from_dict(d["forward"]),
+            backward=delay_from_dict(d["backward"]),
+            loss_l2r=float(d.get("loss_l2r", 0.0)),
+            loss_r2l=float(d.get("loss_r2l", 0.0)),
+            interruptions=tuple(tuple(w) for w in d.get("interruptions", [])),
+        )

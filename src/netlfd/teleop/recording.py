@@ -1,0 +1,171 @@
+"""The Recording of one simulated (or recorded) teleoperated demonstration.
+
+A Recording holds every per-tick signal of Sec. 9 of the specification (names, widths and units in
+:data:`netlfd.teleop._loop.SIGNALS`), the channel schedule (per-tick delays, nominal arrival ticks, losses)
+and JSON-compatible metadata (task, participant, channel, codec and passivity settings, seeds).
+
+The learner's demonstration is what the follower did. :meth:`Recording.demonstration` returns it at a
+documented rate (default 100 Hz) with the columns :data:`DEMONSTRATION_COLUMNS`:
+
+``x, y, z`` follower tip position (m), ``vx, vy, vz`` follower velocity (m/s), ``f_n`` normal contact force
+(N, >= 0). Sample ``j`` is tick ``ticks[j]`` of the 1 kHz log (see :meth:`Recording.demonstration_ticks`),
+after a zero-phase 4th-order Butterworth anti-alias filter at 0.4 times the output rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import signal as sps
+
+from netlfd.teleop._loop import SIGNALS
+
+__all__ = ["Recording", "DEMONSTRATION_COLUMNS", "SIGNAL_INFO", "CHANNEL_SIGNALS", "SEGMENTS"]
+
+DEMONSTRATION_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "f_n")
+SEGMENTS = ("all", "contact")
+SIGNAL_INFO: dict[str, tuple[int, str, str]] = {name: (w, u, d) for name, w, u, d in SIGNALS}
+CHANNEL_SIGNALS: dict[str, tuple[str, str]] = {
+    "delay_l2r": ("s", "one-way L2R delay of a packet sent at this tick"),
+    "delay_r2l": ("s", "one-way R2L delay of a packet sent at this tick"),
+    "arrival_l2r": ("tick", "tick at which an L2R packet sent now is processed (loss ignored)"),
+    "arrival_r2l": ("tick", "tick at which an R2L packet sent now is processed (loss ignored)"),
+    "lost_l2r": ("1", "an L2R packet sent at this tick is lost"),
+    "lost_r2l": ("1", "an R2L packet sent at this tick is lost"),
+}
+_BOOL_SIGNALS = ("sent_l2r", "sent_r2l", "lost_l2r", "lost_r2l")
+
+
+@dataclass
+class Recording:
+    """Signals of one teleoperated demonstration at the tick rate ``1 / dt``.
+
+    Parameters
+    ----------
+    signals : dict of str to ndarray
+        Per-tick signals, each of shape (T,) or (T, 3); the names of :data:`SIGNAL_INFO` and
+        :data:`CHANNEL_SIGNALS` are required.
+    dt : float
+        Tick period, s.
+    meta : dict
+        JSON-compatible metadata.
+    """
+
+    signals: dict[str, np.ndarray]
+    dt: float = 1e-3
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ValueError(f"Recording.dt must be > 0 s, got {self.dt}")
+        missing = [n for n in (*SIGNAL_INFO, *CHANNEL_SIGNALS) if n not in self.signals]
+        if missing:
+            raise ValueError(f"Recording: missing signals {missing}")
+        n = len(self.signals["t"])
+        if n < 2:
+            raise ValueError(f"Recording: need at least 2 ticks, got {n}")
+        for name, arr in self.signals.items():
+            if len(arr) != n:
+                raise ValueError(f"Recording: signal {name!r} has {len(arr)} samples, 't' has {n}")
+            w = SIGNAL_INFO.get(name, (1,))[0]
+            expect = (n,) if w == 1 else (n, w)
+            if name in SIGNAL_INFO and np.shape(arr) != expect:
+                raise ValueError(f"Recording: signal {name!r} has shape {np.shape(arr)}, expected {expect}")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    @property
+    def n_ticks(self) -> int:
+        """Number of ticks T."""
+        return len(self.signals["t"])
+
+    @property
+    def duration(self) -> float:
+        """Duration ``T dt`` in s."""
+        return self.n_ticks * self.dt
+
+    @property
+    def t(self) -> np.ndarray:
+        """Tick times, shape (T,), s."""
+        return self.signals["t"]
+
+    @property
+    def label(self) -> str:
+        """Short name of the recording (from ``meta['label']``)."""
+        return str(self.meta.get("label", "recording"))
+
+    def packet_rates(self) -> dict[str, float]:
+        """Packets sent per second in each direction, ``{"l2r": R, "r2l": R}``."""
+        return {d: float(np.count_nonzero(self.signals[f"sent_{d}"]) / self.duration) for d in ("l2r", "r2l")}
+
+    def mean_delay(self) -> float:
+        """Mean one-way delay over both directions and the whole recording, s."""
+        return float(0.5 * (np.mean(self.signals["delay_l2r"]) + np.mean(self.signals["delay_r2l"])))
+
+    def contact_range(self, threshold: float | None = None) -> tuple[int, int]:
+        """First and one-past-last tick with ``f_n > threshold`` (default: the task's deposit force)."""
+        if threshold is None:
+            threshold = float(self.meta.get("task", {}).get("f_deposit", 0.05))
+        idx = np.flatnonzero(self.signals["f_n"] > threshold)
+        if idx.size == 0:
+            raise ValueError(f"Recording {self.label!r}: no tick with normal force above {threshold} N")
+        return int(idx[0]), int(idx[-1]) + 1
+
+    def demonstration_ticks(self, rate_hz: float = 100.0, segment: str = "all") -> np.ndarray:
+        """Tick index of each demonstration sample at ``rate_hz``.
+
+        Parameters
+        ----------
+        rate_hz : float
+            Output rate; ``1 / dt`` must be an integer multiple of it.
+        segment : {"all", "contact"}
+            Whole recording, or from the first to the last tick in contact.
+
+        Returns
+        -------
+        ticks : ndarray of int64, shape (T_m,)
+        """
+        factor = self._factor(rate_hz)
+        if segment == "all":
+            lo, hi = 0, self.n_ticks
+        elif segment == "contact":
+            lo, hi = self.contact_range()
+        else:
+            raise ValueError(f"Recording.demonstration: segment must be one of {SEGMENTS}, got {segment!r}")
+        return np.arange(lo, hi, factor, dtype=np.int64)
+
+    def _factor(self, rate_hz: float) -> int:
+        ratio = 1.0 / (self.dt * float(rate_hz))
+        factor = int(round(ratio))
+        if factor < 1 or abs(ratio - factor) > 1e-9:
+            raise ValueError(
+                f"Recording.demonstration: the tick rate {1 / self.dt:g} Hz is not an integer multiple of "
+                f"rate_hz={rate_hz}"
+            )
+        return factor
+
+    def demonstration(self, rate_hz: float = 100.0, segment: str = "all") -> np.ndarray:
+        """The learner's demonstration: what the follower did, at ``rate_hz``.
+
+        Returns
+        -------
+        X : ndarray, shape (T_m, 7)
+            Columns :data:`DEMONSTRATION_COLUMNS`: follower position x, y, z (m), velocity vx, vy, vz (m/s)
+            and normal force f_n (N).
+        """
+        ticks = self.demonstration_ticks(rate_hz, segment)
+        raw = np.column_stack([self.signals["x_f"], self.signals["v_f"], self.signals["f_n"]])
+        factor = self._factor(rate_hz)
+        if factor > 1 and self.n_ticks > 30:
+            sos = sps.butter(4, 0.4 * rate_hz, fs=1.0 / self.dt, output="sos")
+            raw = sps.sosfiltfilt(sos, raw, axis=0, padlen=min(300, self.n_ticks - 1))
+            raw[:, 6] = np.maximum(raw[:, 6], 0.0)
+        return np.ascontiguousarray(raw[ticks])
+
+    @staticmethod
+    def bool_signal(name: str) -> bool:
+        """Whether signal ``name`` is stored as booleans."""
+        return name in _BOOL_SIGNALS

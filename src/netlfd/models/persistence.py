@@ -74,8 +74,8 @@ def load(path: str | Path):
             raise ValueError(f"{path} is not a netlfd model file (no netlfd header)")
         try:
             header = json.loads(str(data["__header__"]))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path} has a corrupt netlfd header") from exc
+        except (json.JSONDecodeError, ValueError) as exc:  # ValueError: an object (pickled) array
+            raise ValueError(f"{path} is not a netlfd model file: unreadable header ({exc})") from exc
         if header.get("format") != FORMAT or header.get("class") not in _REGISTRY:
             raise ValueError(f"{path} is not a netlfd model file (header {header!r})")
         if header["version"] > FORMAT_VERSION:
@@ -85,7 +85,10 @@ def load(path: str | Path):
         model = _REGISTRY[header["class"]](**header["params"])
         for key in data.files:
             if key.endswith("_"):
-                value = data[key]
+                try:
+                    value = data[key]
+                except ValueError as exc:
+                    raise ValueError(f"{path} is not a netlfd model file: array {key}: {exc}") from exc
                 setattr(model, key, value.item() if value.ndim == 0 else value)
         if "monitor" in header:
             model.monitor_ = Monitor(header["monitor"]["tol"], header["monitor"]["n_iter"])

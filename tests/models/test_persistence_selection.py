@@ -1,0 +1,51 @@
+"""Save/load without pickle, and BIC/AIC model selection."""
+
+import json
+
+import numpy as np
+import pytest
+
+from netlfd.models import HSMM, GaussianHMM, GaussianMixture, load, save, select_n_states
+
+
+def _demos(seed=0):
+    rng = np.random.default_rng(seed)
+    centres = np.array([[0, 0], [4, 0], [4, 4]])
+    return [np.concatenate([c + 0.4 * rng.normal(size=(40, 2)) for c in centres]) for _ in range(4)]
+
+
+@pytest.mark.parametrize("model", [GaussianMixture(3, random_state=0), GaussianHMM(3, random_state=0),
+                                   HSMM(3, topology="left-right", init="kbins", random_state=0)], ids=type)
+def test_round_trip(tmp_path, model):
+    demos = _demos()
+    model.fit(demos)
+    path = save(model, tmp_path / "model")
+    loaded = load(path)
+    assert type(loaded) is type(model) and loaded.get_params() == model.get_params()
+    assert loaded.score(demos) == model.score(demos)
+    assert np.array_equal(loaded.predict(demos[0]), model.predict(demos[0]))
+    assert loaded.monitor_.history == model.monitor_.history
+
+
+def test_foreign_files_are_refused(tmp_path):
+    text = tmp_path / "notes.npz"
+    text.write_text("hello")
+    other = tmp_path / "other.npz"
+    np.savez(other, a=np.arange(3))
+    forged = tmp_path / "forged.npz"
+    np.savez(forged, __header__=np.array(json.dumps({"format": "netlfd-model", "class": "os.system"})))
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, __header__=np.array([{"x": 1}], dtype=object))
+    for path in (text, other, forged, pickled, tmp_path / "missing.npz"):
+        with pytest.raises(ValueError, match="not a netlfd model|corrupt"):
+            load(path)
+
+
+def test_bic_selects_the_true_number_of_clusters():
+    best, scores = select_n_states(lambda k: GaussianMixture(k, random_state=0), _demos(), range(1, 7))
+    assert best.n_states == 3 and min(scores, key=scores.get) == 3
+    best, scores = select_n_states(lambda k: GaussianHMM(k, random_state=0), _demos(), [2, 3, 5],
+                                   criterion="aic")
+    assert best.n_states == 3
+    with pytest.raises(ValueError, match="criterion"):
+        select_n_states(GaussianMixture, _demos(), [2], criterion="dic")

@@ -332,7 +332,7 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
         Delay (s) of a packet sent at each tick.
     arrival_l2r, arrival_r2l : (T,) int64
         Processing tick of a packet sent at each tick, ``-1`` if it is lost.
-    noise : (T, 13) float64
+    noise : (13, T) float64
         Operator noise (:data:`netlfd.teleop.operator.NOISE_COLUMNS`).
     x0 : (3,) float64
         Start position of both devices, m.
@@ -476,11 +476,11 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
             xpy = x0[1]
             ipen = 0.0
             svis = 0.0
-        xpx += s_0x * noise[k, 2]
-        xpy += s_0x * noise[k, 3]
+        xpx += s_0x * noise[2, k]
+        xpy += s_0x * noise[3, k]
         kh = k - n_h
         fhap = log[kh, C_FL + 2] if kh >= 0 else 0.0
-        fhat = w_h * (fhap * (1.0 + s_w * noise[k, 0]) + s_0f * noise[k, 1]) + (1.0 - w_h) * fsat * ipen
+        fhat = w_h * (fhap * (1.0 + s_w * noise[0, k]) + s_0f * noise[1, k]) + (1.0 - w_h) * fsat * ipen
         k_c = min(k_c0, phi_m / (tau_v + t_vis + tau_p))
         k_z = min(k_z0, phi_m / ((tau_h + d_f + d_b + 0.1) * k_hz))
         pvx, pvy, _fv = _path_at(path, svis)
@@ -518,7 +518,7 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
                 fh[i] = k_h * (xeq[i] - xl[i]) + b_h * (xeq_dot - vl[i])
             else:
                 fh[i] = k_hz * (xeq[i] - xl[i]) - b_hz * vl[i]
-            fh[i] = fh[i] * (1.0 + s_sdn * noise[k, 4 + i]) + s_sin * noise[k, 7 + i] + noise[k, 10 + i]
+            fh[i] = fh[i] * (1.0 + s_sdn * noise[4 + i, k]) + s_sin * noise[7 + i, k] + noise[10 + i, k]
 
         # log leader (state at the start of the tick)
         for i in range(3):

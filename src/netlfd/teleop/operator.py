@@ -185,7 +185,7 @@ def _unit_lowpass(white: np.ndarray, b: np.ndarray, a: np.ndarray) -> np.ndarray
     impulse = np.zeros(20000)
     impulse[0] = 1.0
     gain = float(np.sqrt(np.sum(signal.lfilter(b, a, impulse) ** 2)))
-    return signal.lfilter(b, a, white, axis=0) / gain
+    return signal.lfilter(b, a, white, axis=-1) / gain
 
 
 def operator_noise(
@@ -200,18 +200,16 @@ def operator_noise(
 
     Returns
     -------
-    noise : ndarray, shape (n_ticks, len(NOISE_COLUMNS))
+    noise : ndarray, shape (len(NOISE_COLUMNS), n_ticks)
     """
     fs = 1.0 / dt
-    white = rng.standard_normal((n_ticks, len(NOISE_COLUMNS)))
-    out = np.empty_like(white)
+    out = np.zeros((len(NOISE_COLUMNS), n_ticks))
     b, a = signal.butter(2, 10.0, fs=fs)
-    out[:, 0:4] = _unit_lowpass(white[:, 0:4], b, a)
+    out[0:4] = _unit_lowpass(rng.standard_normal((4, n_ticks)), b, a)
     alpha = dt / participant.t_n
-    out[:, 4:10] = _unit_lowpass(white[:, 4:10], np.array([alpha]), np.array([1.0, alpha - 1.0]))
+    lag_b, lag_a = np.array([alpha]), np.array([1.0, alpha - 1.0])
+    out[4:10] = _unit_lowpass(rng.standard_normal((6, n_ticks)), lag_b, lag_a)
     if participant.tremor_rms > 0:
         bb, ab = signal.butter(2, [8.0, 12.0], btype="bandpass", fs=fs)
-        out[:, 10:13] = participant.tremor_rms * _unit_lowpass(white[:, 10:13], bb, ab)
-    else:
-        out[:, 10:13] = 0.0
+        out[10:13] = participant.tremor_rms * _unit_lowpass(rng.standard_normal((3, n_ticks)), bb, ab)
     return out

@@ -53,14 +53,14 @@ def build_inputs(
     controller: ControllerParams | None = None,
     seed: int = 0,
     visual_delay: bool = True,
-    max_duration: float = 60.0,
+    max_duration: float | None = None,
     hold_end: float = 1.0,
     population_seed: int = 0,
 ) -> tuple[tuple, dict]:
     """Arguments of :func:`netlfd.teleop._loop.run_session` and the metadata of the recording.
 
     Parameters are those of :func:`simulate`. Returns ``(kernel_args, meta)``; ``kernel_args[-1]`` is the
-    zeroed log array.
+    log array to fill.
     """
     task = WritingTask() if task is None else task
     if not isinstance(task, WritingTask):
@@ -79,6 +79,8 @@ def build_inputs(
             f"simulate: the delay ({channel.max_delay} s) is longer than the demonstration "
             f"(nominal duration {participant.t_nom} s)"
         )
+    if max_duration is None:
+        max_duration = 5.0 * participant.t_nom + 5.0
     if not max_duration > 2 * participant.t_nom:
         raise ValueError(f"simulate: max_duration ({max_duration} s) must exceed twice t_nom")
     n = int(round(max_duration / DT))
@@ -129,7 +131,7 @@ def build_inputs(
             values[name] = pdict[name]
     par = np.array([float(values[name]) for name in _loop.PARAMS])
     x0 = task.start_position()
-    log = np.zeros((n, _loop.N_COLS))
+    log = np.empty((n, _loop.N_COLS))
     args = (
         par,
         task.path_table(),
@@ -173,7 +175,7 @@ def simulate(
     controller: ControllerParams | None = None,
     seed: int = 0,
     visual_delay: bool = True,
-    max_duration: float = 60.0,
+    max_duration: float | None = None,
     hold_end: float = 1.0,
     population_seed: int = 0,
     label: str | None = None,
@@ -195,9 +197,10 @@ def simulate(
         Seed of this demonstration (operator noise, calibration bias, packet loss).
     visual_delay : bool
         Whether the operator's view of the remote VE suffers the R2L delay (default) or is local.
-    max_duration : float
-        Upper bound of the demonstration length, s; the demonstration normally ends ``hold_end`` s after
-        the operator reaches the end of the letter and starts lifting the pencil.
+    max_duration : float, optional
+        Upper bound of the demonstration length, s (default ``5 t_nom + 5``); the demonstration normally
+        ends ``hold_end`` s after the operator reaches the end of the letter and starts lifting the pencil
+        (``meta['completed']`` tells whether it did).
     hold_end : float
         Time recorded after the start of the lift-off, s.
     population_seed : int

@@ -140,3 +140,18 @@ def test_scaled_kernel_falls_back_to_log_space_without_underflow():
         model.startprob_, model.transmat_, log_b, np.ones(10))[0])
     assert np.isclose(model.score(X), log_b[:, 0].sum(), rtol=1e-12)
     assert np.all(np.isfinite(model.predict_proba(X)))
+
+
+def test_scaled_kernel_hands_over_before_denormals_lose_the_path():
+    # The sample at 38.3 fits state 1 best, which the chain cannot reach: state 0's scaled emission is
+    # a denormal (~1e-318); the result must still be the exact likelihood of staying in state 0.
+    model = GaussianHMM(2, init_params="", n_iter=0)
+    model.startprob_ = np.array([1.0, 0.0])
+    model.transmat_ = np.eye(2)
+    model.means_ = np.array([[0.0], [38.3]])
+    model.covariances_ = np.array([[[1.0]], [[1.0]]])
+    model.fit([np.zeros((3, 1))])
+    X = np.array([[0.0], [38.3], [38.3], [0.0]])
+    expected = log_emissions(X, model.means_, model.covariances_)[:, 0].sum()
+    assert np.isclose(model.score(X), expected, rtol=1e-12)
+    np.testing.assert_allclose(model.predict_proba(X)[:, 0], 1.0)

@@ -53,8 +53,9 @@ def test_product_is_the_normalised_product_of_densities():
     x = rng.normal(size=(50, D))
     for k in range(K):
         log_prod = sum(
-            multivariate_normal(*[a[0] for a in f.to_global(means[k, j][None], covs[k, j][None])[:2]])
-            .logpdf(x)
+            multivariate_normal(*[a[0] for a in f.to_global(means[k, j][None], covs[k, j][None])[:2]]).logpdf(
+                x
+            )
             for j, f in enumerate(frames)
         )
         diff = log_prod - multivariate_normal(mean[k], cov[k]).logpdf(x)

@@ -10,6 +10,8 @@ import numpy as np
 from numba import njit
 
 _NEG_INF = -np.inf
+# Below this a scaled recursion works in denormals and loses the likely path; the log kernel takes over.
+_MIN_SCALE = 1e-100
 
 
 @njit(cache=True)
@@ -39,7 +41,8 @@ def forward_backward_scaled(startprob, transmat, log_frameprob, trans_weight):
 
     Returns
     -------
-    log_likelihood : float, ``-inf`` if a scaling factor underflowed (then use the log kernel)
+    log_likelihood : float, ``-inf`` when a scaling factor fell below ``_MIN_SCALE`` (the observation fits
+        only states the chain cannot be in, so precision would be lost): then use the log kernel
     posteriors : (T, K) array, ``gamma_t(i)``
     xi_sum : (K, K) array, ``sum_t trans_weight[t] * xi_t(i, j)``
     """
@@ -59,7 +62,7 @@ def forward_backward_scaled(startprob, transmat, log_frameprob, trans_weight):
     for i in range(n_states):
         alpha[0, i] = startprob[i] * frameprob[0, i]
         total += alpha[0, i]
-    if not total > 0.0:
+    if not total > _MIN_SCALE:
         return _NEG_INF, posteriors, xi_sum
     scale[0] = total
     alpha[0] /= total
@@ -71,7 +74,7 @@ def forward_backward_scaled(startprob, transmat, log_frameprob, trans_weight):
                 acc += alpha[t - 1, i] * transmat[i, j]
             alpha[t, j] = acc * frameprob[t, j]
             total += alpha[t, j]
-        if not total > 0.0:
+        if not total > _MIN_SCALE:
             return _NEG_INF, posteriors, xi_sum
         scale[t] = total
         alpha[t] /= total

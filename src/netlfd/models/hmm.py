@@ -141,7 +141,7 @@ class GaussianHMM(GaussianEmissionModel):
         log_lik, post, xi = _inference.forward_backward_scaled(
             self.startprob_, self.transmat_, log_frameprob, trans_weight
         )
-        if not np.isfinite(log_lik):  # a scaling factor underflowed: redo in log space
+        if not (np.isfinite(log_lik) and np.isfinite(post).all()):  # scaling failed: redo in log space
             log_lik, post, xi = _inference.forward_backward_log(
                 _log(self.startprob_), _log(self.transmat_), log_frameprob, trans_weight
             )

@@ -241,8 +241,10 @@ def estimate_state_stiffness(
         Environment forces in N.
     activations : list of ndarray, shape (T_m,) int or (T_m, K)
         Most likely state per sample (e.g. Viterbi) or state responsibilities.
-    means : ndarray, shape (K, D)
-        Attractor point of each state in m (the position part of the state means).
+    means : ndarray (K, D), or list of ndarray (K, D) or (T_m, K, D)
+        Attractor point of each state in m (the position part of the state means): shared by all
+        demonstrations, or per demonstration (a task-parameterized model's global means in that
+        demonstration's frames, time-varying for moving frames).
     damping : float, (D,) or (D, D)
         ``K^V`` in N s/m.
     mass : float, (D,) or (D, D)
@@ -258,11 +260,12 @@ def estimate_state_stiffness(
     -------
     stiffness : ndarray, shape (K, D, D), N/m; each symmetric with eigenvalues in ``bounds``.
     """
-    mu = np.asarray(means, dtype=float)
-    if mu.ndim != 2 or not np.all(np.isfinite(mu)):
-        raise ValueError(f"means must be a finite (K, D) array, got shape {mu.shape}")
-    K, D = mu.shape
     n_demos = len(positions)
+    shared = isinstance(means, np.ndarray) and means.ndim == 2
+    per_demo = [np.asarray(means, dtype=float)] * n_demos if shared else list(means)
+    if len(per_demo) != n_demos:
+        raise ValueError(f"means has {len(per_demo)} demonstrations, positions has {n_demos}")
+    K, D = per_demo[0].shape[-2:]
     lists = {"velocities": velocities, "accelerations": accelerations, "activations": activations}
     if forces is not None:
         lists["forces"] = forces
@@ -285,15 +288,24 @@ def estimate_state_stiffness(
                 D,
             )
             h = _activations(activations[m], T, K)
+            mu = _demo_means(per_demo[m], T, K, D)
             w_demo = np.ones(T) if sample_weight is None else _demo_weight(sample_weight[m], T)
         except ValueError as err:
             raise ValueError(f"demonstration {m}: {err}") from None
         h = h * w_demo[:, None]
         for i in range(K):
-            Ci, Mi = _moments(mu[i] - x, z, h[:, i])
+            Ci, Mi = _moments(mu[:, i] - x, z, h[:, i])
             C[i] += Ci
             M[i] += Mi
     return np.stack([_solve_state(C[i], M[i], bounds, n_iter, f"state {i}") for i in range(K)])
+
+
+def _demo_means(means: np.ndarray, T: int, K: int, D: int) -> np.ndarray:
+    """State means of one demonstration as ``(T, K, D)``."""
+    mu = np.asarray(means, dtype=float)
+    if mu.shape not in ((K, D), (T, K, D)) or not np.all(np.isfinite(mu)):
+        raise ValueError(f"means must be finite with shape ({K}, {D}) or ({T}, {K}, {D}), got {mu.shape}")
+    return np.broadcast_to(mu, (T, K, D))
 
 
 def _activations(h, T: int, K: int) -> np.ndarray:
@@ -306,9 +318,7 @@ def _activations(h, T: int, K: int) -> np.ndarray:
         return np.eye(K)[a]
     a = a.astype(float)
     if a.shape != (T, K) or not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(
-            f"activations must be {T} labels or a finite non-negative ({T}, {K}) array"
-        )
+        raise ValueError(f"activations must be {T} labels or a finite non-negative ({T}, {K}) array")
     return a
 
 

@@ -1,0 +1,102 @@
+"""Reproduction with an HSMM: state sequence from the forward variable, then LQT (NetLfD Sec. V-B).
+
+Pipeline: forward variable without observations ``h_t(i)`` -> most likely state ``z*_t`` ->
+tracking targets (that state's Gaussian; for task-parameterized models the product of the frames'
+Gaussians in the new situation) -> LQT -> a smooth trajectory (e.g. the attractor ``y*`` of Eq. 13).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from netlfd.control.lqt import LQT
+
+__all__ = ["Reproduction", "reproduce"]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """Result of :func:`reproduce`.
+
+    Attributes
+    ----------
+    activations : ndarray, shape (T, K)
+        Forward variable without observations.
+    states : ndarray, shape (T,) int
+        Most likely state per step.
+    means : ndarray, shape (T, k)
+        Tracking targets (selected dimensions of the state Gaussians).
+    precisions : ndarray, shape (T, k, k)
+        Tracking precisions (inverse marginal covariances).
+    trajectory : ndarray, shape (T, n_dims * order)
+        LQT states (positions, velocities, ...).
+    """
+
+    activations: np.ndarray
+    states: np.ndarray
+    means: np.ndarray
+    precisions: np.ndarray
+    trajectory: np.ndarray
+
+
+def reproduce(
+    model,
+    lqt: LQT,
+    n_steps: int,
+    frames=None,
+    dims=None,
+    x0=None,
+    method: str = "riccati",
+) -> Reproduction:
+    """Reproduce a skill from a fitted HSMM (or TP-HSMM for new ``frames``) with LQT.
+
+    Parameters
+    ----------
+    model : fitted HSMM or TPHSMM
+        Needs ``forward_variable(n_steps=...)`` and either ``means_``/``covariances_`` or, with
+        frames, ``to_global(frames)``.
+    lqt : LQT
+        Tracker; the selected dimensions must be ``lqt.n_dims`` positions, optionally followed by
+        their derivatives (up to ``lqt.n_dims * lqt.order`` values).
+    n_steps : int
+        Horizon T in samples of the LQT period.
+    frames : sequence of Frame, optional
+        Task parameters of the new situation (TP models only); time-varying frames must have
+        ``n_steps`` steps.
+    dims : sequence of int, optional
+        Model dimensions to track, in LQT state order; default: all.
+    x0 : array_like, optional
+        Initial LQT state (positions or full state); default: the first target at rest.
+    method : {"riccati", "batch"}
+        LQT solver.
+
+    Returns
+    -------
+    Reproduction
+    """
+    if n_steps < 2:
+        raise ValueError(f"n_steps must be at least 2, got {n_steps}")
+    h = model.forward_variable(n_steps=n_steps)
+    states = h.argmax(axis=1)
+    if frames is None:
+        means, covs = model.means_, model.covariances_
+    else:
+        means, covs = model.to_global(frames)
+    D = means.shape[-1]
+    sel = np.arange(D) if dims is None else np.asarray(dims, dtype=np.int64)
+    if sel.ndim != 1 or sel.size == 0 or sel.min() < 0 or sel.max() >= D:
+        raise ValueError(f"dims must index the model's {D} dimensions, got {dims}")
+    steps = np.arange(n_steps)
+    if means.ndim == 3:  # time-varying frames
+        if means.shape[0] != n_steps:
+            raise ValueError(f"time-varying frames have {means.shape[0]} steps, n_steps={n_steps}")
+        mu, sigma = means[steps, states], covs[steps, states]
+    else:
+        mu, sigma = means[states], covs[states]
+    mu = mu[:, sel]
+    precisions = np.linalg.inv(sigma[:, sel][:, :, sel])
+    precisions = 0.5 * (precisions + np.swapaxes(precisions, 1, 2))
+    trajectory = lqt.solve(mu, precisions, x0=x0, method=method)
+    return Reproduction(h, states, mu, precisions, trajectory)

@@ -1,0 +1,37 @@
+"""Small MJCF text helpers for the task worlds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def vec(v) -> str:
+    """Space-separated numbers for an MJCF attribute."""
+    return " ".join(f"{float(x):.9g}" for x in np.atleast_1d(v))
+
+
+def pose_attrs(t: np.ndarray) -> str:
+    """``pos`` and ``quat`` attributes (MuJoCo w, x, y, z order) of a homogeneous transform (4, 4)."""
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(t[:3, :3]).ravel())
+    return f'pos="{vec(t[:3, 3])}" quat="{vec(q)}"'
+
+
+def box(center, half, cls: str = "fixture", euler=None, name: str | None = None) -> str:
+    """A box geom from its centre and half-sizes (m), optionally turned by MJCF ``euler`` angles (rad)."""
+    extra = f' euler="{vec(euler)}"' if euler is not None else ""
+    nm = f' name="{name}"' if name else ""
+    return f'<geom{nm} class="{cls}" type="box" pos="{vec(center)}" size="{vec(half)}"{extra}/>'
+
+
+def box_between(lo, hi, cls: str = "fixture", name: str | None = None) -> str:
+    """An axis-aligned box geom between two corners (m)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    return box((lo + hi) / 2, np.abs(hi - lo) / 2, cls, name=name)
+
+
+def pedestal(height: float, half_xy: float = 0.06) -> str:
+    """A table block from the floor up to the object base (object frame, base at z = 0)."""
+    return box((0, 0, -height / 2), (half_xy, half_xy, height / 2), cls="fixture")

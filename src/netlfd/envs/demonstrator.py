@@ -1,0 +1,212 @@
+"""A scripted kinesthetic demonstrator with human-like variability.
+
+A person guiding the arm is modelled as a compliant pull on the impedance controller's target: the
+:class:`HumanGuide` moves the target smoothly in the object frame (the person sees the object) with a
+per-demonstration speed, a small perception error of the object's position and of the alignment angle, hand
+tremor (Ornstein-Uhlenbeck noise on the target) and short pauses, and it reacts to what it feels (the tool
+stops following: blocked). Each task module writes its strategy as a generator script over the guide; the
+demonstration is the sequence of observations d_t at 100 Hz in the bottleneck frame, from the bottleneck
+pose on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Generator
+
+import numpy as np
+
+from netlfd.envs.insertion import InsertionEnv, Observation
+
+#: One yielded command of a script: target pose (6,) in the bottleneck frame and an optional wrench (3,) or
+# None.
+Command = tuple[np.ndarray, np.ndarray | None]
+Script = Generator[Command, None, None]
+
+
+class HumanGuide:
+    """The demonstrator's hand on the robot: a smoothly moved, slightly noisy target in the object frame.
+
+    Parameters
+    ----------
+    env : InsertionEnv
+        The world, already reset.
+    rng : numpy.random.Generator
+        Source of the person's variability.
+    speed_range : tuple of float
+        Range of the uniform speed factor of this demonstration.
+    perception_std : float
+        Standard deviation of the person's estimate of the object position (x, y), m.
+    yaw_perception_std_deg : float
+        Standard deviation of the person's estimate of an alignment angle, deg.
+    tremor_std, tremor_tau : float
+        Stationary standard deviation (m) and time constant (s) of the tremor on the target position.
+    """
+
+    def __init__(
+        self,
+        env: InsertionEnv,
+        rng: np.random.Generator,
+        speed_range: tuple[float, float] = (0.6, 1.4),
+        perception_std: float = 0.0004,
+        yaw_perception_std_deg: float = 1.5,
+        tremor_std: float = 0.0001,
+        tremor_tau: float = 0.2,
+    ):
+        self.env = env
+        self.rng = rng
+        self.speed = rng.uniform(*speed_range)
+        self.perception_error = rng.normal(0.0, perception_std, 2)
+        self.yaw_error = np.deg2rad(rng.normal(0.0, yaw_perception_std_deg))
+        self.tremor_std = tremor_std
+        self.tremor_tau = tremor_tau
+        t = env.tcp_in_object()
+        self.pos = t[:3, 3].copy()
+        self.yaw = env.tool_yaw_in_object()
+        self._tremor = np.zeros(3)
+
+    @property
+    def obs(self) -> Observation:
+        """The latest observation."""
+        return self.env.last_observation
+
+    def tcp(self) -> np.ndarray:
+        """Current TCP position in the object frame, m, shape (3,)."""
+        return self.env.tcp_in_object()[:3, 3]
+
+    def command(self, wrench=None) -> Command:
+        """The current target (with tremor) as a bottleneck-frame command."""
+        dt = self.env.decision_dt
+        a = np.exp(-dt / self.tremor_tau)
+        self._tremor = a * self._tremor + np.sqrt(1 - a * a) * self.rng.normal(0.0, self.tremor_std, 3)
+        target = self.env.object_to_bottleneck(self.pos + self._tremor, self.yaw)
+        return target, (None if wrench is None else np.asarray(wrench, dtype=float))
+
+    def move(
+        self,
+        pos,
+        yaw: float | None = None,
+        speed: float = 0.02,
+        ang_speed: float = np.deg2rad(30.0),
+        wrench=None,
+        until: Callable[[], bool] | None = None,
+    ) -> Generator[Command, None, bool]:
+        """Move the target in a straight line (object frame) at ``speed`` m/s times the person's factor.
+
+        Returns True (through ``yield from``) when ``until()`` became true on the way, else False.
+        """
+        goal = np.asarray(pos, dtype=float)
+        yaw_goal = self.yaw if yaw is None else float(yaw)
+        dt = self.env.decision_dt
+        v, w = speed * self.speed * dt, ang_speed * self.speed * dt
+        while True:
+            delta = goal - self.pos
+            dist = np.linalg.norm(delta)
+            dyaw = yaw_goal - self.yaw
+            n = max(dist / v, abs(dyaw) / w, 1.0)
+            self.pos = self.pos + delta / n
+            self.yaw = self.yaw + dyaw / n
+            yield self.command(wrench)
+            if until is not None and until():
+                return True
+            if n <= 1.0:
+                return False
+
+    def hold(
+        self, seconds: float, wrench=None, until: Callable[[], bool] | None = None
+    ) -> Generator[Command, None, bool]:
+        """Keep the target for ``seconds``; returns True early when ``until()`` becomes true."""
+        for _ in range(max(1, round(seconds / self.env.decision_dt))):
+            yield self.command(wrench)
+            if until is not None and until():
+                return True
+        return False
+
+    def pause(self) -> Generator[Command, None, bool]:
+        """A short human hesitation, 0.1-0.4 s."""
+        return (yield from self.hold(self.rng.uniform(0.1, 0.4)))
+
+    def lagging(self, axis: int = 2, threshold: float = 0.002) -> bool:
+        """Whether the tool lags the target by more than ``threshold`` along an object-frame axis
+        (blocked)."""
+        return abs(self.pos[axis] - self.tcp()[axis]) > threshold
+
+    def settle_release(self, seconds: float = 0.3) -> Generator[Command, None, bool]:
+        """End of a demonstration: let the target come back to the tool and hold still."""
+        self.pos = self.tcp().copy()
+        self.yaw = self.env.tool_yaw_in_object()
+        return (yield from self.hold(seconds))
+
+
+def run_script(env: InsertionEnv, script: Script) -> np.ndarray:
+    """Run a demonstration script from ``reset`` until it ends or the time limit passes.
+
+    Returns
+    -------
+    ndarray, shape (T, 9)
+        The observations d_t at 100 Hz, the first one at the bottleneck pose.
+    """
+    samples = [env.last_observation.d]
+    for target, wrench in script:
+        samples.append(env.step(target, wrench).d)
+        if env.timed_out():
+            break
+    return np.array(samples)
+
+
+def demonstrate(
+    task_name: str,
+    n_demos: int = 5,
+    seed: int = 0,
+    params=None,
+    max_attempts: int = 4,
+) -> list[np.ndarray]:
+    """Record scripted kinesthetic demonstrations of one task.
+
+    Demonstration m uses the object pose ``pose_seed = 10_000 + 100 * seed + k`` (outside the evaluation seeds
+    0-99) and its own person variability; as a human would, the demonstrator repeats a failed attempt (at a
+    new pose) and only successful demonstrations are kept.
+
+    Parameters
+    ----------
+    task_name : {"plug", "gear", "key", "screw"}
+    n_demos : int
+        Number of successful demonstrations to return.
+    seed : int
+        Seed of the poses and the person's variability.
+    params : task parameter dataclass, optional
+    max_attempts : int
+        Attempts allowed per demonstration before giving up.
+
+    Returns
+    -------
+    list of ndarray, each shape (T_m, 9)
+        d = (x, y, z, r_x, r_y, r_z, F_x, F_y, F_z) at 100 Hz in each demonstration's bottleneck frame.
+
+    Raises
+    ------
+    RuntimeError
+        If a demonstration fails ``max_attempts`` times in a row.
+    """
+    from netlfd.envs.tasks import make_insertion_task
+
+    if n_demos < 1:
+        raise ValueError(f"n_demos must be at least 1, got {n_demos}")
+    rng = np.random.default_rng([seed, 7919])
+    demos = []
+    k = 0
+    for m in range(n_demos):
+        for _ in range(max_attempts):
+            env = make_insertion_task(task_name, pose_seed=10_000 + 100 * seed + k, params=params)
+            k += 1
+            env.reset()
+            guide = HumanGuide(env, np.random.default_rng(rng.integers(2**63)))
+            demo = run_script(env, env.demo_script(guide))
+            if env.success():
+                demos.append(demo)
+                break
+        else:
+            raise RuntimeError(
+                f"the scripted demonstrator failed demonstration {m} of task {task_name!r} "
+                f"{max_attempts} times"
+            )
+    return demos

@@ -1,0 +1,68 @@
+"""Rigid transforms and the Euler-angle convention of the insertion observations.
+
+Euler angles are extrinsic x-y-z (roll about the fixed x axis, then pitch about fixed y, then yaw about
+fixed z), R = Rz(r_z) Ry(r_y) Rx(r_x), the convention of
+``scipy.spatial.transform.Rotation.from_euler("xyz", ...)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rot_x(a: float) -> np.ndarray:
+    """Rotation matrix about x by ``a`` rad, shape (3, 3)."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    """Rotation matrix about y by ``a`` rad, shape (3, 3)."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    """Rotation matrix about z by ``a`` rad, shape (3, 3)."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def euler_xyz_to_matrix(angles: np.ndarray) -> np.ndarray:
+    """Extrinsic x-y-z Euler angles (rad, shape (3,)) to a rotation matrix, shape (3, 3)."""
+    return rot_z(angles[2]) @ rot_y(angles[1]) @ rot_x(angles[0])
+
+
+def matrix_to_euler_xyz(r: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) to extrinsic x-y-z Euler angles, rad, shape (3,); r_y in [-pi/2, pi/2]."""
+    ry = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
+    rx = np.arctan2(r[2, 1], r[2, 2])
+    rz = np.arctan2(r[1, 0], r[0, 0])
+    return np.array([rx, ry, rz])
+
+
+def make_pose(pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """Homogeneous transform (4, 4) from a position (3,) and a rotation matrix (3, 3)."""
+    t = np.eye(4)
+    t[:3, :3] = rot
+    t[:3, 3] = pos
+    return t
+
+
+def invert_pose(t: np.ndarray) -> np.ndarray:
+    """Inverse of a homogeneous rigid transform, shape (4, 4)."""
+    out = np.eye(4)
+    out[:3, :3] = t[:3, :3].T
+    out[:3, 3] = -t[:3, :3].T @ t[:3, 3]
+    return out
+
+
+def pose_to_vector(t: np.ndarray) -> np.ndarray:
+    """Transform (4, 4) to (x, y, z, r_x, r_y, r_z), m and rad (extrinsic xyz), shape (6,)."""
+    return np.concatenate([t[:3, 3], matrix_to_euler_xyz(t[:3, :3])])
+
+
+def vector_to_pose(v: np.ndarray) -> np.ndarray:
+    """(x, y, z, r_x, r_y, r_z) to a homogeneous transform, shape (4, 4)."""
+    v = np.asarray(v, dtype=float)
+    return make_pose(v[:3], euler_xyz_to_matrix(v[3:6]))

@@ -1,0 +1,349 @@
+"""MuJoCo insertion worlds: the Panda arm, a wrist F/T sensor and a 1 kHz Cartesian impedance controller.
+
+An :class:`InsertionEnv` is one task at one object pose. ``reset()`` puts the arm at the bottleneck pose above
+the object (the nominal pose relative to the object plus a random coarse-stage error), and every ``step``
+applies a target pose (and optional wrench) given in the bottleneck frame for one decision period (10 ms =
+10 control ticks), then returns an :class:`Observation` whose ``d`` is the oHMM-PA sample (x, y, z, r_x,
+r_y, r_z, F_x, F_y, F_z).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from netlfd.control.impedance import ArmState, CartesianImpedanceController
+from netlfd.envs.frames import (
+    invert_pose,
+    make_pose,
+    pose_to_vector,
+    rot_x,
+    rot_z,
+    vector_to_pose,
+)
+from netlfd.envs.panda import READY_POSE, TORQUE_LIMITS, panda_scene_xml, solve_ik
+
+GRAVITY = 9.81
+#: The tool pointing down (tool z = -world z) with the tool x axis along the object x axis.
+TOOL_DOWN = rot_x(np.pi)
+
+
+@dataclass
+class InsertionParams:
+    """Parameters shared by every insertion task (each task's dataclass extends these).
+
+    Attributes
+    ----------
+    object_xy : tuple of float
+        Nominal object position on the table, world frame, m.
+    table_height : float
+        Height of the table top (object base) above the floor, m.
+    pose_range_xy : float
+        Half-width of the uniform position perturbation of the object per ``pose_seed``, m.
+    pose_range_yaw_deg : float
+        Half-width of the uniform yaw perturbation of the object per ``pose_seed``, deg.
+    bottleneck_pos_std : float
+        Standard deviation of the coarse-stage position error of the bottleneck pose (x, y per axis), m.
+    bottleneck_yaw_std_deg : float
+        Standard deviation of the coarse-stage yaw error of the bottleneck pose, deg.
+    bottleneck_clearance : float
+        Height of the tool tip above the first contact (top of the object's entry) at the bottleneck, m.
+    time_limit_s : float
+        Time allowed for one trial of the fine phase, s.
+    translational_stiffness, rotational_stiffness, nullspace_stiffness : float
+        Impedance controller gains (N/m above 10 mm, N m/rad, N m/rad).
+    control_ticks : int
+        Control ticks (1 ms each) per decision step.
+    """
+
+    object_xy: tuple[float, float] = (0.5, 0.0)
+    table_height: float = 0.15
+    pose_range_xy: float = 0.04
+    pose_range_yaw_deg: float = 15.0
+    bottleneck_pos_std: float = 0.001
+    bottleneck_yaw_std_deg: float = 1.0
+    bottleneck_clearance: float = 0.015
+    time_limit_s: float = 30.0
+    translational_stiffness: float = 1000.0
+    rotational_stiffness: float = 60.0
+    nullspace_stiffness: float = 10.0
+    control_ticks: int = 10
+
+
+@dataclass
+class Observation:
+    """What the robot measures at the end of a decision step.
+
+    Attributes
+    ----------
+    d : ndarray, shape (9,)
+        TCP pose and contact force in the bottleneck frame: (x, y, z) m, (r_x, r_y, r_z) rad (extrinsic xyz
+        Euler angles), (F_x, F_y, F_z) N = force of the environment on the tool, from the wrist F/T sensor
+        after payload gravity compensation, mean over the decision period.
+    time : float
+        Time since ``reset``, s.
+    q, dq : ndarray, shape (7,)
+        Arm joint positions (rad) and velocities (rad/s).
+    tcp_pose : ndarray, shape (4, 4)
+        TCP pose in the world frame.
+    tcp_velocity : ndarray, shape (6,)
+        TCP linear (m/s) and angular (rad/s) velocity in the bottleneck frame.
+    force_world : ndarray, shape (3,)
+        The compensated contact force in world axes, N.
+    """
+
+    d: np.ndarray
+    time: float
+    q: np.ndarray
+    dq: np.ndarray
+    tcp_pose: np.ndarray
+    tcp_velocity: np.ndarray
+    force_world: np.ndarray = field(repr=False)
+
+
+class InsertionEnv:
+    """Base class of the insertion tasks (subclasses define the tool, the object and success).
+
+    Parameters
+    ----------
+    params : InsertionParams subclass
+        Task parameters.
+    pose_seed : int or None
+        Seed of the object pose perturbation, the task's random variation (gear phase, ...) and the
+        bottleneck error; ``None`` gives the nominal pose without errors.
+    """
+
+    name = "base"
+    params_class = InsertionParams
+
+    def __init__(self, params: InsertionParams | None = None, pose_seed: int | None = None):
+        self.params = self.params_class() if params is None else params
+        if not isinstance(self.params, self.params_class):
+            raise ValueError(
+                f"task {self.name!r} needs {self.params_class.__name__}, got {type(self.params).__name__}"
+            )
+        self.pose_seed = pose_seed
+        p = self.params
+        if pose_seed is None:
+            rng = None
+            dxy, dyaw = np.zeros(2), 0.0
+        else:
+            rng = np.random.default_rng(pose_seed)
+            dxy = rng.uniform(-p.pose_range_xy, p.pose_range_xy, 2)
+            dyaw = np.deg2rad(rng.uniform(-p.pose_range_yaw_deg, p.pose_range_yaw_deg))
+        pos = np.array([p.object_xy[0] + dxy[0], p.object_xy[1] + dxy[1], p.table_height])
+        #: Pose of the object base frame in the world (z up), shape (4, 4).
+        self.object_base_pose = make_pose(pos, rot_z(dyaw))
+        self._draw_variation(rng)
+        if rng is None:
+            err = np.zeros(3)
+        else:
+            err = np.concatenate(
+                [
+                    rng.normal(0.0, p.bottleneck_pos_std, 2),
+                    [np.deg2rad(rng.normal(0.0, p.bottleneck_yaw_std_deg))],
+                ]
+            )
+        nominal = make_pose([0.0, 0.0, self.entry_height() + p.bottleneck_clearance], TOOL_DOWN)
+        error = make_pose([err[0], err[1], 0.0], rot_z(err[2]))
+        #: Bottleneck pose of the TCP in the world frame, shape (4, 4): where the fine phase starts.
+        self.bottleneck_pose = self.object_base_pose @ error @ nominal
+        tool_xml, tcp_z, tool_mass = self._tool_xml()
+        tool = (
+            f'<body name="tool"><inertial pos="0 0 {tcp_z / 2:.6g}" mass="{tool_mass}" '
+            f'diaginertia="1e-4 1e-4 1e-4"/>{tool_xml}</body>'
+        )
+        world_xml, extra_xml = self._world_xml()
+        xml = panda_scene_xml(tool, tcp_z, world_xml, extra_xml)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        self.controller = CartesianImpedanceController(
+            translational_stiffness=p.translational_stiffness,
+            rotational_stiffness=p.rotational_stiffness,
+            nullspace_stiffness=p.nullspace_stiffness,
+            torque_limits=TORQUE_LIMITS,
+        )
+        self._tcp = self.model.site("tcp").id
+        self._ft = self.model.site("ft").id
+        self._hand = self.model.body("hand").id
+        self._force_adr = self.model.sensor("ft_force").adr[0]
+        nv = self.model.nv
+        self._jacp = np.zeros((3, nv))
+        self._jacr = np.zeros((3, nv))
+        self._mass = np.zeros((nv, nv))
+        self._q_bottleneck = None
+        self.last_observation: Observation | None = None
+
+    # -- task hooks ---------------------------------------------------------------------------
+    def _draw_variation(self, rng: np.random.Generator | None) -> None:
+        """Draw the task's own random variation (``rng`` is None for the nominal world)."""
+
+    def _tool_xml(self) -> tuple[str, float, float]:
+        """Tool geoms in the hand frame (z = tool axis), the TCP distance from the flange (m), tool mass
+        (kg)."""
+        raise NotImplementedError
+
+    def _world_xml(self) -> tuple[str, str]:
+        """Worldbody elements of the object (placed at ``object_base_pose``) and extra top-level MJCF."""
+        raise NotImplementedError
+
+    def entry_height(self) -> float:
+        """Height of the first possible contact above the object base, m."""
+        raise NotImplementedError
+
+    def success(self) -> bool:
+        """Whether the task is done, judged from the object (and tool) state."""
+        raise NotImplementedError
+
+    def object_pose(self) -> np.ndarray:
+        """Current pose of the object frame in the world, shape (4, 4) (moves for movable objects)."""
+        return self.object_base_pose
+
+    # -- public API ---------------------------------------------------------------------------
+    @property
+    def time_limit_s(self) -> float:
+        """Time allowed for one trial, s."""
+        return self.params.time_limit_s
+
+    @property
+    def time(self) -> float:
+        """Time since ``reset``, s."""
+        return self.data.time
+
+    @property
+    def decision_dt(self) -> float:
+        """Length of one decision step, s."""
+        return self.params.control_ticks * self.model.opt.timestep
+
+    def timed_out(self) -> bool:
+        """Whether the trial's time limit has passed."""
+        return self.time >= self.time_limit_s - 1e-9
+
+    def reset(self) -> Observation:
+        """Put the arm at rest at the bottleneck pose and the object at its start; return the observation."""
+        mujoco.mj_resetData(self.model, self.data)
+        self._reset_object()
+        if self._q_bottleneck is None:
+            self._q_bottleneck = solve_ik(
+                self.model,
+                self.data,
+                self.bottleneck_pose[:3, 3],
+                self.bottleneck_pose[:3, :3],
+                READY_POSE,
+            )
+        self.data.qpos[:7] = self._q_bottleneck
+        self.data.qvel[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        self.controller.reset(self._q_bottleneck, self.bottleneck_pose[:3, 3], self.bottleneck_pose[:3, :3])
+        # Hold the arm from the first instant so that the sensor reads a static state.
+        self.data.ctrl[:7] = self.data.qfrc_bias[:7]
+        mujoco.mj_forward(self.model, self.data)
+        self._bn_inv = invert_pose(self.bottleneck_pose)
+        self.last_observation = self._observe(self._contact_force())
+        return self.last_observation
+
+    def _reset_object(self) -> None:
+        """Set the object's joints to their start state (after ``mj_resetData``)."""
+
+    def step(self, target: np.ndarray, wrench: np.ndarray | None = None) -> Observation:
+        """Track a target pose for one decision period.
+
+        Parameters
+        ----------
+        target : ndarray, shape (6,) or (9,)
+            Target TCP pose (x, y, z, r_x, r_y, r_z) in the bottleneck frame, m and rad (extra entries, e.g.
+            the force part of a 9-dimensional state mean, are ignored).
+        wrench : ndarray, shape (3,) or (6,), optional
+            Commanded force (N) and torque (N m) at the TCP in bottleneck-frame axes, added to the impedance.
+
+        Returns
+        -------
+        Observation
+        """
+        target = np.asarray(target, dtype=float)
+        if target.shape not in ((6,), (9,)) or not np.all(np.isfinite(target[:6])):
+            raise ValueError(f"target must be a finite (6,) or (9,) vector, got {target!r}")
+        world = self.bottleneck_pose @ vector_to_pose(target[:6])
+        rot_bn = self.bottleneck_pose[:3, :3]
+        w_world = None
+        if wrench is not None:
+            w = np.asarray(wrench, dtype=float)
+            if w.shape == (3,):
+                w = np.concatenate([w, np.zeros(3)])
+            if w.shape != (6,) or not np.all(np.isfinite(w)):
+                raise ValueError(f"wrench must be a finite (3,) or (6,) vector, got {wrench!r}")
+            w_world = np.concatenate([rot_bn @ w[:3], rot_bn @ w[3:]])
+        self.controller.set_target(world[:3, 3], world[:3, :3], w_world)
+        force = np.zeros(3)
+        for _ in range(self.params.control_ticks):
+            self._tick()
+            force += self._contact_force()
+        self.last_observation = self._observe(force / self.params.control_ticks)
+        return self.last_observation
+
+    def _tick(self) -> None:
+        m, d = self.model, self.data
+        mujoco.mj_step1(m, d)
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._tcp)
+        mujoco.mj_fullM(m, d, self._mass)
+        state = ArmState(
+            q=d.qpos[:7],
+            dq=d.qvel[:7],
+            pos=d.site_xpos[self._tcp],
+            rot=d.site_xmat[self._tcp].reshape(3, 3),
+            jac=np.vstack([self._jacp[:, :7], self._jacr[:, :7]]),
+            bias=d.qfrc_bias[:7],
+            inertia=self._mass[:7, :7],
+        )
+        d.ctrl[:7] = self.controller.step(state)
+        mujoco.mj_step2(m, d)
+
+    def _contact_force(self) -> np.ndarray:
+        """Force of the environment on the tool, world axes, N: the wrist sensor minus the payload weight."""
+        d = self.data
+        f_site = d.sensordata[self._force_adr : self._force_adr + 3]
+        rot = d.site_xmat[self._ft].reshape(3, 3)
+        payload = self.model.body_subtreemass[self._hand]
+        return payload * GRAVITY * np.array([0.0, 0.0, 1.0]) - rot @ f_site
+
+    def _observe(self, force_world: np.ndarray) -> Observation:
+        d = self.data
+        tcp = make_pose(d.site_xpos[self._tcp].copy(), d.site_xmat[self._tcp].reshape(3, 3).copy())
+        rel = self._bn_inv @ tcp
+        rot_bn_t = self._bn_inv[:3, :3]
+        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self._tcp)
+        vel = np.concatenate(
+            [rot_bn_t @ (self._jacp[:, :7] @ d.qvel[:7]), rot_bn_t @ (self._jacr[:, :7] @ d.qvel[:7])]
+        )
+        dvec = np.concatenate([pose_to_vector(rel), rot_bn_t @ force_world])
+        return Observation(
+            d=dvec,
+            time=float(d.time),
+            q=d.qpos[:7].copy(),
+            dq=d.qvel[:7].copy(),
+            tcp_pose=tcp,
+            tcp_velocity=vel,
+            force_world=force_world.copy(),
+        )
+
+    # -- helpers for tasks and demonstrators -----------------------------------------------
+    def tcp_in_object(self) -> np.ndarray:
+        """Current TCP pose in the current object frame, shape (4, 4)."""
+        d = self.data
+        tcp = make_pose(d.site_xpos[self._tcp], d.site_xmat[self._tcp].reshape(3, 3))
+        return invert_pose(self.object_pose()) @ tcp
+
+    def object_to_bottleneck(self, pos_obj: np.ndarray, yaw_obj: float) -> np.ndarray:
+        """Bottleneck-frame target vector (6,) of a tool-down TCP pose given in the current object frame.
+
+        ``yaw_obj`` is the angle of the tool x axis about the object z axis, rad.
+        """
+        t_obj = make_pose(pos_obj, rot_z(yaw_obj) @ TOOL_DOWN)
+        return pose_to_vector(self._bn_inv @ self.object_pose() @ t_obj)
+
+    def tool_yaw_in_object(self) -> float:
+        """Angle of the tool x axis about the object z axis, rad."""
+        r = self.tcp_in_object()[:3, :3]
+        return float(np.arctan2(r[1, 0], r[0, 0]))

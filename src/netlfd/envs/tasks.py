@@ -1,0 +1,35 @@
+"""Registry of the insertion tasks."""
+
+from __future__ import annotations
+
+from netlfd.envs.gear import GearEnv, GearParams
+from netlfd.envs.insertion import InsertionEnv, InsertionParams
+
+TASKS: dict[str, type[InsertionEnv]] = {"gear": GearEnv}
+
+
+def make_insertion_task(
+    name: str, pose_seed: int | None = None, params: InsertionParams | None = None
+) -> InsertionEnv:
+    """Build one insertion task at one object pose.
+
+    Parameters
+    ----------
+    name : {"plug", "gear", "key", "screw"}
+        Task name.
+    pose_seed : int or None
+        Seed of the object pose, the task's variation and the bottleneck error; ``None`` = nominal, no error.
+    params : the task's parameter dataclass, optional
+        Defaults to the dataclass's defaults.
+
+    Returns
+    -------
+    InsertionEnv
+        Call ``reset()`` before ``step``.
+    """
+    if name not in TASKS:
+        raise ValueError(f"unknown insertion task {name!r}; choose one of {sorted(TASKS)}")
+    return TASKS[name](params=params, pose_seed=pose_seed)
+
+
+__all__ = ["TASKS", "GearParams", "make_insertion_task"]

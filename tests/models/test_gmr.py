@@ -10,7 +10,11 @@ from netlfd.models import GMR, HSMM, GaussianMixture
 
 def _gmm(means, covs, weights):
     model = GaussianMixture(len(means))
-    model.means_, model.covariances_, model.weights_ = np.asarray(means), np.asarray(covs), np.asarray(weights)
+    model.means_, model.covariances_, model.weights_ = (
+        np.asarray(means),
+        np.asarray(covs),
+        np.asarray(weights),
+    )
     return model
 
 
@@ -42,7 +46,9 @@ def test_mixture_matches_linear_space_reference():
     x = np.array([[-0.5], [0.3], [1.2]])
     mu, sigma = gmr.predict(x)
     for n, xn in enumerate(x):
-        h = np.array([w * multivariate_normal(m[0], c[0, 0]).pdf(xn[0]) for m, c, w in zip(means, covs, weights)])
+        h = np.array(
+            [w * multivariate_normal(m[0], c[0, 0]).pdf(xn[0]) for m, c, w in zip(means, covs, weights)]
+        )
         h /= h.sum()
         mk = [m[1:] + c[1:, :1] @ np.linalg.inv(c[:1, :1]) @ (xn - m[:1]) for m, c in zip(means, covs)]
         sk = [c[1:, 1:] - c[1:, :1] @ np.linalg.inv(c[:1, :1]) @ c[:1, 1:] for c in covs]
@@ -54,7 +60,9 @@ def test_mixture_matches_linear_space_reference():
 
 def test_far_from_the_data_is_finite():
     rng = np.random.default_rng(2)
-    X = np.column_stack([np.linspace(0, 1, 300), np.sin(np.linspace(0, 3, 300))]) + 0.01 * rng.normal(size=(300, 2))
+    X = np.column_stack([np.linspace(0, 1, 300), np.sin(np.linspace(0, 3, 300))]) + 0.01 * rng.normal(
+        size=(300, 2)
+    )
     gmr = GMR(GaussianMixture(5, random_state=0).fit(X), in_dims=[0], out_dims=[1])
     with warnings.catch_warnings():
         warnings.simplefilter("error")

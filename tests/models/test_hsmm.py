@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import logsumexp
 
-from netlfd.models import HSMM
-from netlfd.models import _inference
+from netlfd.models import HSMM, _inference
 
 from helpers.enumeration import log_emissions
 
@@ -51,7 +50,8 @@ def test_weighted_durations_follow_the_weights():
 
 def test_sampled_states_reproduce_learned_mean_durations():
     model = HSMM(4, topology="left-right", init="kbins", random_state=0).fit(
-        _left_right_demos(np.random.default_rng(2)))
+        _left_right_demos(np.random.default_rng(2))
+    )
     rng = np.random.default_rng(3)
     runs = [[] for _ in range(4)]
     for _ in range(400):
@@ -116,8 +116,9 @@ def test_forward_variable_and_viterbi_equal_enumeration():
     X = rng.normal(size=(7, 2))
     log_b = log_emissions(X, model.means_, model.covariances_)
     log_pmf, log_surv = model.duration_log_pmf()
-    _, log_occ = _inference.hsmm_forward(np.log(model.startprob_), np.log(model.transmat_ + 1e-300),
-                                         log_pmf, log_surv, log_b)
+    _, log_occ = _inference.hsmm_forward(
+        np.log(model.startprob_), np.log(model.transmat_ + 1e-300), log_pmf, log_surv, log_b
+    )
     for t_end in range(1, 8):
         paths = _enumerate(model, log_b, t_end)
         for k in range(3):
@@ -130,7 +131,8 @@ def test_forward_variable_and_viterbi_equal_enumeration():
 
 def test_long_horizon_does_not_underflow():
     model = HSMM(4, topology="left-right", init="kbins", random_state=0).fit(
-        _left_right_demos(np.random.default_rng(7)))
+        _left_right_demos(np.random.default_rng(7))
+    )
     X = np.concatenate(_left_right_demos(np.random.default_rng(8), 40))  # 40 demos back to back
     h = model.forward_variable(X)
     assert np.all(np.isfinite(h)) and np.isfinite(model.score(X))

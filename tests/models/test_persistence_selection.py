@@ -14,8 +14,15 @@ def _demos(seed=0):
     return [np.concatenate([c + 0.4 * rng.normal(size=(40, 2)) for c in centres]) for _ in range(4)]
 
 
-@pytest.mark.parametrize("model", [GaussianMixture(3, random_state=0), GaussianHMM(3, random_state=0),
-                                   HSMM(3, topology="left-right", init="kbins", random_state=0)], ids=type)
+@pytest.mark.parametrize(
+    "model",
+    [
+        GaussianMixture(3, random_state=0),
+        GaussianHMM(3, random_state=0),
+        HSMM(3, topology="left-right", init="kbins", random_state=0),
+    ],
+    ids=type,
+)
 def test_round_trip(tmp_path, model):
     demos = _demos()
     model.fit(demos)
@@ -44,8 +51,9 @@ def test_foreign_files_are_refused(tmp_path):
 def test_bic_selects_the_true_number_of_clusters():
     best, scores = select_n_states(lambda k: GaussianMixture(k, random_state=0), _demos(), range(1, 7))
     assert best.n_states == 3 and min(scores, key=scores.get) == 3
-    best, scores = select_n_states(lambda k: GaussianHMM(k, random_state=0), _demos(), [2, 3, 5],
-                                   criterion="aic")
+    best, scores = select_n_states(
+        lambda k: GaussianHMM(k, random_state=0), _demos(), [2, 3, 5], criterion="aic"
+    )
     assert best.n_states == 3
     with pytest.raises(ValueError, match="criterion"):
         select_n_states(GaussianMixture, _demos(), [2], criterion="dic")

@@ -5,8 +5,7 @@ import pytest
 from hmmlearn import hmm as hmmlearn_hmm
 from sklearn.mixture import GaussianMixture as SkGaussianMixture
 
-from netlfd.models import GaussianHMM, GaussianMixture
-from netlfd.models import _inference
+from netlfd.models import GaussianHMM, GaussianMixture, _inference
 
 from helpers.enumeration import hmm_enumeration, log_emissions
 
@@ -39,14 +38,23 @@ def test_hmm_matches_hmmlearn_every_iteration(covariance_type):
     start, trans, means, covs = _initial(rng)
     if covariance_type == "diag":
         covs = covs * np.eye(3)
-    ours = GaussianHMM(3, covariance_type=covariance_type, reg_covar=0.0, n_iter=20, tol=-np.inf,
-                       init_params="")
+    ours = GaussianHMM(
+        3, covariance_type=covariance_type, reg_covar=0.0, n_iter=20, tol=-np.inf, init_params=""
+    )
     ours.startprob_, ours.transmat_, ours.means_, ours.covariances_ = start, trans, means, covs
     ours.fit(demos)
 
-    ref = hmmlearn_hmm.GaussianHMM(3, covariance_type=covariance_type, n_iter=1, tol=-np.inf,
-                                   init_params="", covars_prior=0.0, means_prior=0.0, means_weight=0.0,
-                                   implementation="scaling")
+    ref = hmmlearn_hmm.GaussianHMM(
+        3,
+        covariance_type=covariance_type,
+        n_iter=1,
+        tol=-np.inf,
+        init_params="",
+        covars_prior=0.0,
+        means_prior=0.0,
+        means_weight=0.0,
+        implementation="scaling",
+    )
     ref.startprob_, ref.transmat_, ref.means_ = start, trans, means
     ref.covars_ = covs if covariance_type == "full" else np.diagonal(covs, axis1=1, axis2=2)
     history = []
@@ -58,8 +66,9 @@ def test_hmm_matches_hmmlearn_every_iteration(covariance_type):
     np.testing.assert_allclose(ours.transmat_, ref.transmat_, rtol=1e-7, atol=1e-10)
     np.testing.assert_allclose(ours.means_, ref.means_, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(ours.covariances_, ref.covars_, rtol=1e-7, atol=1e-9)
-    assert np.isclose(ours.score(demos), ref.score(np.concatenate(demos), [len(x) for x in demos]),
-                      rtol=1e-10)
+    assert np.isclose(
+        ours.score(demos), ref.score(np.concatenate(demos), [len(x) for x in demos]), rtol=1e-10
+    )
     assert np.array_equal(ours.predict(demos[0]), ref.predict(demos[0]))
 
 
@@ -71,19 +80,29 @@ def test_gmm_matches_sklearn(covariance_type):
     weights = np.array([0.2, 0.5, 0.3])
     if covariance_type == "diag":
         covs = covs * np.eye(2)
-    ours = GaussianMixture(3, covariance_type=covariance_type, reg_covar=1e-6, n_iter=40, tol=-np.inf,
-                           init_params="")
+    ours = GaussianMixture(
+        3, covariance_type=covariance_type, reg_covar=1e-6, n_iter=40, tol=-np.inf, init_params=""
+    )
     ours.weights_, ours.means_, ours.covariances_ = weights, means, covs
     ours.fit(X)
     precisions = np.linalg.inv(covs)
-    ref = SkGaussianMixture(3, covariance_type=covariance_type, reg_covar=1e-6, max_iter=40, tol=0.0,
-                            weights_init=weights, means_init=means,
-                            precisions_init=precisions if covariance_type == "full"
-                            else np.diagonal(precisions, axis1=1, axis2=2))
+    ref = SkGaussianMixture(
+        3,
+        covariance_type=covariance_type,
+        reg_covar=1e-6,
+        max_iter=40,
+        tol=0.0,
+        weights_init=weights,
+        means_init=means,
+        precisions_init=precisions
+        if covariance_type == "full"
+        else np.diagonal(precisions, axis1=1, axis2=2),
+    )
     with pytest.warns(Warning):  # sklearn warns it did not converge with tol=0
         ref.fit(X)
-    ref_covs = ref.covariances_ if covariance_type == "full" else np.apply_along_axis(np.diag, 1,
-                                                                                       ref.covariances_)
+    ref_covs = (
+        ref.covariances_ if covariance_type == "full" else np.apply_along_axis(np.diag, 1, ref.covariances_)
+    )
     np.testing.assert_allclose(ours.weights_, ref.weights_, rtol=1e-8)
     np.testing.assert_allclose(ours.means_, ref.means_, rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(ours.covariances_, ref_covs, rtol=1e-8, atol=1e-10)
@@ -116,8 +135,11 @@ def test_viterbi_equals_enumeration():
     log_b = log_emissions(X, means, covs)
     best, best_path = -np.inf, None
     for path in itertools.product(range(3), repeat=6):
-        lp = np.log(start[path[0]]) + log_b[0, path[0]] + sum(
-            np.log(trans[path[t - 1], path[t]]) + log_b[t, path[t]] for t in range(1, 6))
+        lp = (
+            np.log(start[path[0]])
+            + log_b[0, path[0]]
+            + sum(np.log(trans[path[t - 1], path[t]]) + log_b[t, path[t]] for t in range(1, 6))
+        )
         if lp > best:
             best, best_path = lp, path
     log_prob, path = _inference.viterbi(np.log(start), np.log(trans), log_b)
@@ -136,8 +158,9 @@ def test_scaled_kernel_falls_back_to_log_space_without_underflow():
     model.fit([np.zeros((3, 1))])
     X = np.concatenate([np.zeros((5, 1)), [[100.0]], np.zeros((5, 1))])
     log_b = log_emissions(X, model.means_, model.covariances_)
-    assert not np.isfinite(_inference.forward_backward_scaled(
-        model.startprob_, model.transmat_, log_b, np.ones(10))[0])
+    assert not np.isfinite(
+        _inference.forward_backward_scaled(model.startprob_, model.transmat_, log_b, np.ones(10))[0]
+    )
     assert np.isclose(model.score(X), log_b[:, 0].sum(), rtol=1e-12)
     assert np.all(np.isfinite(model.predict_proba(X)))
 

@@ -27,8 +27,10 @@ CASES = [
     (lambda: (_demos(), [1.0, -1.0, 1.0]), r"demonstration 1 is negative"),
     (lambda: (_demos(), [1.0, 1.0, np.nan]), r"demonstration 2 is negative or non-finite"),
     (lambda: (_demos(), [np.ones(30), np.ones(29), np.ones(30)]), r"demonstration 1 has shape \(29,\)"),
-    (lambda: (_demos(), [np.ones(30), np.r_[np.ones(10), -0.5, np.ones(19)], 1.0]),
-     r"demonstration 1 .* at sample 10"),
+    (
+        lambda: (_demos(), [np.ones(30), np.r_[np.ones(10), -0.5, np.ones(19)], 1.0]),
+        r"demonstration 1 .* at sample 10",
+    ),
     (lambda: (_demos(), [0.0, 0.0, 0.0]), r"zero for every sample"),
     (lambda: (_demos(), [1.0, 1.0]), r"2 entries for 3 demonstrations"),
 ]
@@ -51,9 +53,11 @@ def test_more_states_than_samples():
 
 def test_bad_hyper_parameters():
     X = _demos()
-    for model, match in [(GaussianHMM(2, covariance_type="tied"), "covariance_type"),
-                         (GaussianHMM(2, init="magic"), "init"),
-                         (GaussianHMM(2, topology="ring"), "topology")]:
+    for model, match in [
+        (GaussianHMM(2, covariance_type="tied"), "covariance_type"),
+        (GaussianHMM(2, init="magic"), "init"),
+        (GaussianHMM(2, topology="ring"), "topology"),
+    ]:
         with pytest.raises(ValueError, match=match):
             model.fit(X)
 
@@ -79,8 +83,10 @@ def test_predict_checks_dimension():
 def test_singular_covariance_is_regularised_not_nan(reg_covar):
     rng = np.random.default_rng(1)
     demos = [np.column_stack([rng.normal(size=50), np.full(50, 2.0)]) for _ in range(3)]  # constant dim
-    for model in (GaussianMixture(3, reg_covar=reg_covar, random_state=0),
-                  HSMM(3, reg_covar=reg_covar, random_state=0)):
+    for model in (
+        GaussianMixture(3, reg_covar=reg_covar, random_state=0),
+        HSMM(3, reg_covar=reg_covar, random_state=0),
+    ):
         model.fit(demos)
         assert np.isfinite(model.score(demos))
         assert np.all(np.isfinite(model.means_)) and np.all(np.isfinite(model.covariances_))

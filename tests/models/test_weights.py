@@ -11,9 +11,12 @@ from helpers.enumeration import hmm_enumeration, log_emissions, q_weighted
 def _demos(seed=0, n=4, length=80):
     rng = np.random.default_rng(seed)
     t = np.linspace(0, 1, length)
-    return [np.column_stack([t + 0.02 * rng.normal(size=length),
-                             np.sin(3 * t + 0.3 * m) + 0.05 * rng.normal(size=length)])
-            for m in range(n)]
+    return [
+        np.column_stack(
+            [t + 0.02 * rng.normal(size=length), np.sin(3 * t + 0.3 * m) + 0.05 * rng.normal(size=length)]
+        )
+        for m in range(n)
+    ]
 
 
 MODELS = {
@@ -24,8 +27,15 @@ MODELS = {
 
 
 def _params(model):
-    names = ["weights_", "startprob_", "transmat_", "means_", "covariances_", "duration_means_",
-             "duration_stds_"]
+    names = [
+        "weights_",
+        "startprob_",
+        "transmat_",
+        "means_",
+        "covariances_",
+        "duration_means_",
+        "duration_stds_",
+    ]
     return {n: getattr(model, n) for n in names if hasattr(model, n)}
 
 
@@ -100,8 +110,9 @@ def _tiny_problem(seed):
 def _posteriors(model, demos):
     out = []
     for x in demos:
-        gamma, xi, _ = hmm_enumeration(model.startprob_, model.transmat_,
-                                       log_emissions(x, model.means_, model.covariances_))
+        gamma, xi, _ = hmm_enumeration(
+            model.startprob_, model.transmat_, log_emissions(x, model.means_, model.covariances_)
+        )
         out.append((gamma, xi))
     return out
 

@@ -55,8 +55,7 @@ def as_sequences(
         if bad.any():
             t, j = np.argwhere(bad)[0]
             raise ValueError(
-                f"{name}: demonstration {m} has a non-finite value ({x[t, j]}) at sample {t}, "
-                f"dimension {j}"
+                f"{name}: demonstration {m} has a non-finite value ({x[t, j]}) at sample {t}, dimension {j}"
             )
         out.append(np.ascontiguousarray(x))
     return out
@@ -88,9 +87,7 @@ def as_weights(sample_weight, lengths: Sequence[int]) -> list[np.ndarray]:
         raise ValueError("sample_weight must hold one entry per demonstration, got a scalar")
     weights = list(sample_weight)
     if len(weights) != len(lengths):
-        raise ValueError(
-            f"sample_weight has {len(weights)} entries for {len(lengths)} demonstrations"
-        )
+        raise ValueError(f"sample_weight has {len(weights)} entries for {len(lengths)} demonstrations")
     out = []
     for m, (w, n) in enumerate(zip(weights, lengths, strict=True)):
         w = np.asarray(w, dtype=np.float64)
@@ -117,6 +114,4 @@ def check_n_states(n_states: int, n_samples: int) -> None:
     if not isinstance(n_states, (int, np.integer)) or n_states < 1:
         raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
     if n_states > n_samples:
-        raise ValueError(
-            f"n_states={n_states} exceeds the {n_samples} samples with non-zero weight"
-        )
+        raise ValueError(f"n_states={n_states} exceeds the {n_samples} samples with non-zero weight")

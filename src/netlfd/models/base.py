@@ -56,9 +56,7 @@ class EmissionStats:
         self.mass = np.zeros(n_states)
         self.first = np.zeros((n_states, n_features))
         self.second = (
-            np.zeros((n_states, n_features))
-            if diag
-            else np.zeros((n_states, n_features, n_features))
+            np.zeros((n_states, n_features)) if diag else np.zeros((n_states, n_features, n_features))
         )
 
     def add(self, X: np.ndarray, resp: np.ndarray) -> None:
@@ -146,8 +144,7 @@ class GaussianEmissionModel(BaseEstimator):
             self.means_ = np.array(self.means_, dtype=np.float64)
             if self.means_.shape != (self.n_states, self.n_features_in_):
                 raise ValueError(
-                    f"means_ has shape {self.means_.shape}, "
-                    f"expected ({self.n_states}, {self.n_features_in_})"
+                    f"means_ has shape {self.means_.shape}, expected ({self.n_states}, {self.n_features_in_})"
                 )
         if "m" not in letters and "c" not in letters:
             return
@@ -202,19 +199,16 @@ class GaussianEmissionModel(BaseEstimator):
             return dist.argmin(axis=1)
         if self.init == "kbins":
             return np.concatenate(
-                [
-                    np.minimum(np.arange(len(x)) * self.n_states // len(x), self.n_states - 1)
-                    for x in seqs
-                ]
+                [np.minimum(np.arange(len(x)) * self.n_states // len(x), self.n_states - 1) for x in seqs]
             )
         keep = w > 0
         if self.init == "random":
             picks = rng.choice(np.flatnonzero(keep), size=self.n_states, replace=False)
             dist = ((X[:, None, :] - X[picks][None]) ** 2).sum(axis=2)
             return dist.argmin(axis=1)
-        kmeans = KMeans(
-            n_clusters=self.n_states, n_init=4, random_state=int(rng.integers(2**31 - 1))
-        ).fit(X[keep], sample_weight=w[keep])
+        kmeans = KMeans(n_clusters=self.n_states, n_init=4, random_state=int(rng.integers(2**31 - 1))).fit(
+            X[keep], sample_weight=w[keep]
+        )
         labels = kmeans.predict(X)
         # Number clusters by their mean phase in the demonstrations, so state 0 tends to come first:
         # the order a left-right model needs, harmless for the others.
@@ -236,9 +230,7 @@ class GaussianEmissionModel(BaseEstimator):
             return
         shift = self.means_ - stats.centres  # new (or fixed) means relative to the centring points
         if self.covariance_type == "diag":
-            var = (
-                stats.second - 2.0 * shift * stats.first + stats.mass[:, None] * shift**2
-            ) / mass[:, None]
+            var = (stats.second - 2.0 * shift * stats.first + stats.mass[:, None] * shift**2) / mass[:, None]
             covs = np.einsum("kd,de->kde", var, np.eye(var.shape[1]))
         else:
             cross = shift[:, :, None] * stats.first[:, None, :]
@@ -248,9 +240,7 @@ class GaussianEmissionModel(BaseEstimator):
                 - cross.transpose(0, 2, 1)
                 + stats.mass[:, None, None] * shift[:, :, None] * shift[:, None, :]
             ) / mass[:, None, None]
-        self.covariances_ = np.where(
-            seen[:, None, None], self._regularised(covs), self.covariances_
-        )
+        self.covariances_ = np.where(seen[:, None, None], self._regularised(covs), self.covariances_)
 
     def _n_emission_parameters(self) -> int:
         d = self.means_.shape[1]

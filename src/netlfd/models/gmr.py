@@ -30,9 +30,7 @@ class GMR:
         n_features = model.means_.shape[1]
         for name, dims in (("in_dims", self.in_dims), ("out_dims", self.out_dims)):
             if dims.size == 0 or dims.min() < 0 or dims.max() >= n_features:
-                raise ValueError(
-                    f"{name} must index the model's {n_features} dimensions, got {dims}"
-                )
+                raise ValueError(f"{name} must index the model's {n_features} dimensions, got {dims}")
         if np.intersect1d(self.in_dims, self.out_dims).size:
             raise ValueError("in_dims and out_dims overlap")
 

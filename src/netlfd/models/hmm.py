@@ -127,9 +127,7 @@ class GaussianHMM(GaussianEmissionModel):
                 self.transmat_[-1, -1] = 1.0
         for name, shape in (("startprob_", (k,)), ("transmat_", (k, k))):
             if not hasattr(self, name):
-                raise ValueError(
-                    f"{name} must be set before fit when its letter is not in init_params"
-                )
+                raise ValueError(f"{name} must be set before fit when its letter is not in init_params")
             value = np.array(getattr(self, name), dtype=np.float64)
             if value.shape != shape:
                 raise ValueError(f"{name} has shape {value.shape}, expected {shape}")
@@ -174,18 +172,14 @@ class GaussianHMM(GaussianEmissionModel):
             self.startprob_ = stats["start"] / stats["start_mass"]
         if "t" in self.params:
             rows = stats["trans"].sum(axis=1, keepdims=True)
-            self.transmat_ = np.where(
-                rows > 0, stats["trans"] / np.where(rows > 0, rows, 1), self.transmat_
-            )
+            self.transmat_ = np.where(rows > 0, stats["trans"] / np.where(rows > 0, rows, 1), self.transmat_)
         self._m_step_emissions(stats["emission"])
 
     # -- inference ----------------------------------------------------------------------------
     def score(self, X) -> float:
         """Total log-likelihood ``sum_m log p(X_m)`` of one or several demonstrations."""
         seqs = self._check_fitted_input(X)
-        return float(
-            sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs)
-        )
+        return float(sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs))
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Smoothed state posteriors ``gamma_t(i)`` of one ``(T, D)`` demonstration, ``(T, K)``."""
@@ -195,9 +189,7 @@ class GaussianHMM(GaussianEmissionModel):
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Viterbi state path ``(T,)`` of one ``(T, D)`` demonstration."""
         (x,) = self._check_fitted_input([X])
-        return _inference.viterbi(
-            _log(self.startprob_), _log(self.transmat_), self._log_emission(x)
-        )[1]
+        return _inference.viterbi(_log(self.startprob_), _log(self.transmat_), self._log_emission(x))[1]
 
     def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""

@@ -125,9 +125,7 @@ class HSMM(GaussianHMM):
         log_survival : (K, max_duration_) array, ``log P(d_i >= d)``
         """
         d = np.arange(1, self.max_duration_ + 1, dtype=np.float64)
-        log_pdf = norm.logpdf(
-            d[None, :], self.duration_means_[:, None], self.duration_stds_[:, None]
-        )
+        log_pdf = norm.logpdf(d[None, :], self.duration_means_[:, None], self.duration_stds_[:, None])
         log_pmf = log_pdf - logsumexp(log_pdf, axis=1, keepdims=True)
         # Survival by reversed cumulative log-sum-exp, so tails far from the mean stay finite.
         log_survival = np.logaddexp.accumulate(log_pmf[:, ::-1], axis=1)[:, ::-1]
@@ -139,9 +137,7 @@ class HSMM(GaussianHMM):
             _log(self.startprob_), _log(self.transmat_), log_pmf, log_survival, log_frameprob
         )
 
-    def forward_variable(
-        self, X: np.ndarray | None = None, n_steps: int | None = None
-    ) -> np.ndarray:
+    def forward_variable(self, X: np.ndarray | None = None, n_steps: int | None = None) -> np.ndarray:
         """State activations ``h_t(i) = P(z_t = i | x_1..x_t)`` from the explicit-duration forward variable.
 
         Parameters

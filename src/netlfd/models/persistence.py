@@ -79,9 +79,7 @@ def load(path: str | Path):
         if header.get("format") != FORMAT or header.get("class") not in _REGISTRY:
             raise ValueError(f"{path} is not a netlfd model file (header {header!r})")
         if header["version"] > FORMAT_VERSION:
-            raise ValueError(
-                f"{path} has format version {header['version']}, newest known {FORMAT_VERSION}"
-            )
+            raise ValueError(f"{path} has format version {header['version']}, newest known {FORMAT_VERSION}")
         model = _REGISTRY[header["class"]](**header["params"])
         for key in data.files:
             if key.endswith("_"):

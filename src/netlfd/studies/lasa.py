@@ -102,8 +102,11 @@ def run_lasa(out: Path, seed: int = 0, config: LasaConfig | None = None) -> str:
     for name, model in models.items():
         path = reproduce(model, start, config.n_samples, dt)
         save(model, out / f"hsmm_{name}.npz")
-        results[name] = {"path": path, "rmse_mm": closest_point_rmse(reference, path),
-                         "final_error_mm": float(np.linalg.norm(path[-1] - reference[-1]))}
+        results[name] = {
+            "path": path,
+            "rmse_mm": closest_point_rmse(reference, path),
+            "final_error_mm": float(np.linalg.norm(path[-1] - reference[-1])),
+        }
     from netlfd.plots.lasa import plot_lasa
 
     plot_lasa(out / "lasa.png", clean, bad, models, {k: v["path"] for k, v in results.items()})
@@ -114,9 +117,13 @@ def run_lasa(out: Path, seed: int = 0, config: LasaConfig | None = None) -> str:
         "reproduction": {k: {m: v[m] for m in ("rmse_mm", "final_error_mm")} for k, v in results.items()},
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    lines = [f"LASA {config.shape}: {len(clean)} human demonstrations + 1 degraded (weight "
-             f"{config.degraded_weight}), HSMM with {n_states} states (BIC over {list(config.candidates)})"]
+    lines = [
+        f"LASA {config.shape}: {len(clean)} human demonstrations + 1 degraded (weight "
+        f"{config.degraded_weight}), HSMM with {n_states} states (BIC over {list(config.candidates)})"
+    ]
     for name, r in results.items():
-        lines.append(f"  {name:>10}: closest-point RMSE to the mean demonstration {r['rmse_mm']:.2f} mm, "
-                     f"end error {r['final_error_mm']:.2f} mm")
+        lines.append(
+            f"  {name:>10}: closest-point RMSE to the mean demonstration {r['rmse_mm']:.2f} mm, "
+            f"end error {r['final_error_mm']:.2f} mm"
+        )
     return "\n".join(lines)

@@ -8,16 +8,19 @@ from netlfd.control.attractor import (
 )
 from netlfd.control.force import DirectForceController
 from netlfd.control.lqt import LQT, LQTTracker, integrator_chain
+from netlfd.control.reproduction import Reproduction, reproduce
 from netlfd.control.variable_impedance import VariableImpedanceController
 
 __all__ = [
     "LQT",
     "DirectForceController",
     "LQTTracker",
+    "Reproduction",
     "VariableImpedanceController",
     "derivatives",
     "estimate_state_stiffness",
     "estimate_stiffness",
     "integrator_chain",
+    "reproduce",
     "virtual_attractor",
 ]

@@ -16,8 +16,9 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from benchmarks._timing import report
 from netlfd.online.pathplan import PathPlanner
+
+from benchmarks._timing import report
 
 _REF = pathlib.Path(__file__).resolve().parents[1] / "tests" / "online" / "reference_planner.py"
 

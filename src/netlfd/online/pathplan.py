@@ -2,7 +2,7 @@
 
 One decision: find the current state s_c (Eq. 5), search paths from s_c to any final state through
 the transition matrix (criteria 1-5) and return the first state of the path with the lowest score
-(Eq. 9). The state history (criterion 4) keeps the last H current and next states, final states
+(Eq. 9). The state history (criterion 4) keeps the last H distinct current and next states, final states
 excluded.
 
 Two searches are available:
@@ -169,12 +169,21 @@ class PathPlanner:
             self._push(int(s))
         self.last_decision_: PlanDecision | None = None
 
-    def _push(self, state: int) -> None:
-        if self.is_final[state] or self.h == 0:
+    def remember(self, state: int) -> None:
+        """Put a state in the history even if it is final (a target found unreachable)."""
+        self._append(int(state))
+
+    def _append(self, state: int) -> None:
+        # the history holds H distinct states, the most recently seen last
+        if self.h == 0:
             return
-        if self._history and self._history[-1] == state:
-            return  # s_n of one decision is usually s_c of the next: keep it once
+        if state in self._history:
+            self._history.remove(state)
         self._history.append(state)
+
+    def _push(self, state: int) -> None:
+        if not self.is_final[state]:
+            self._append(state)
 
     def current_state(self, observation: np.ndarray) -> int:
         """s_c = argmax_i N(d | mu_i, Sigma_i) (Eq. 5), in log space.

@@ -1,12 +1,13 @@
-"""The study runner shared by every netlfd study: fan-out, checkpoint on every unit, resume, config guard.
+"""The study runner shared by every netlfd study: fan-out, checkpoint on every unit, resume, config
+guard.
 
-A study is a list of independent work units (JSON-able dicts, e.g. ``{"task": "gear", "method": "gmm10",
-"pose": 3}``) and one function ``fn(unit) -> dict`` that runs a unit. :func:`run_units` runs the units that
-are not yet on disk, over local processes with joblib (default) or on a Dask cluster (``scheduler``
-address), and appends each finished unit at once to ``<out>/units.jsonl`` (one JSON line, flushed and
-fsynced), so that a run killed at any moment resumes and loses only the units in flight. The study's
-configuration is stored in ``<out>/config.json`` with its hash; a different configuration in the same folder
-is refused with :class:`ConfigMismatchError`.
+A study is a list of independent work units (JSON-able dicts, e.g. ``{"task": "gear", "method":
+"gmm10", "pose": 3}``) and one function ``fn(unit) -> dict`` that runs a unit. :func:`run_units`
+runs the units that are not yet on disk, over local processes with joblib (default) or on a Dask
+cluster (``scheduler`` address), and appends each finished unit at once to ``<out>/units.jsonl``
+(one JSON line, flushed and fsynced), so that a run killed at any moment resumes and loses only the
+units in flight. The study's configuration is stored in ``<out>/config.json`` with its hash; a
+different configuration in the same folder is refused with :class:`ConfigMismatchError`.
 """
 
 from __future__ import annotations

@@ -1,0 +1,207 @@
+"""The oHMM-PA executor: one step object around the path planner (Sec. III-E, step 7 of online-hmm.md).
+
+At every control step the executor receives the observation d_t (pose and force in the bottleneck
+frame). A decision step commands the pose part of the next state's mean mu_{s_n} and lasts until the
+pose is reached (tolerance) or the robot stops moving (speed below a threshold for a while) or a
+time cap passes; then the planner decides again from the new observation. A decision step that ends
+without reaching its target counts as a retry: the target is in the planner's history, so the next
+decision tries another path. The run is done when the current state is a final state and the robot
+holds still at it.
+
+Beyond the paper (option ``remember_failed_finals``, default on): a final state whose approach ended
+stuck is put in the planner's history too. The paper keeps final states out of the history, which
+lets a robot blocked on the way to a final state retry the same unreachable final state again and
+again (whether it escapes depends on the current state found after each attempt).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from netlfd.online.pathplan import PathPlanner
+
+__all__ = ["OnlineExecutor", "ExecutorCommand"]
+
+
+@dataclass(frozen=True)
+class ExecutorCommand:
+    """What the executor asks of the controller for one control step.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (6,)
+        Target pose in the bottleneck frame, m and rad (x, y, z, r_x, r_y, r_z).
+    pose_world : ndarray, shape (4, 4) or None
+        The same target in the world frame (when ``reset`` got the bottleneck pose).
+    wrench : ndarray, shape (3,) or None
+        Commanded force at the tool in bottleneck axes, N (``force_feedforward``), else None.
+    state : int
+        The targeted state s_n.
+    done : bool
+        A final state is reached and held.
+    """
+
+    pose: np.ndarray
+    pose_world: np.ndarray | None
+    wrench: np.ndarray | None
+    state: int
+    done: bool
+
+
+def _euler_xyz_to_matrix(r: np.ndarray) -> np.ndarray:
+    """Rotation of extrinsic x-y-z Euler angles: R = Rz(r_z) Ry(r_y) Rx(r_x)."""
+    cx, cy, cz = np.cos(r)
+    sx, sy, sz = np.sin(r)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _rotation_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between the orientations of two Euler-angle vectors, rad."""
+    rel = _euler_xyz_to_matrix(a).T @ _euler_xyz_to_matrix(b)
+    return float(np.arccos(np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+class OnlineExecutor:
+    """oHMM-PA as a step object: ``reset(bottleneck_pose)``, then ``step(observation) -> command``.
+
+    Parameters
+    ----------
+    planner : PathPlanner
+        Built on the key-point HMM; its means are 9-vectors (pose then force) in the bottleneck frame.
+    dt : float
+        Control period of ``step``, s (used when observations carry no velocity).
+    position_tol, rotation_tol : float
+        A target counts as reached within these, m and rad.
+    stuck_speed, stuck_angular_speed : float
+        Below both (m/s, rad/s) the robot counts as not moving.
+    stuck_time : float
+        Not moving for this long ends a decision step, s.
+    max_step_time : float
+        A decision step ends after this long in any case, s.
+    hold_time : float
+        At a final state, still for this long: done, s.
+    force_feedforward : bool
+        Command the negated force part of mu_{s_n} as a wrench (the push that makes the environment push
+        back as in the demonstration), for tasks that need an axial force.
+    remember_failed_finals : bool
+        Put a final state whose approach ended stuck in the planner's history (see module docstring).
+    """
+
+    def __init__(
+        self,
+        planner: PathPlanner,
+        dt: float = 0.01,
+        position_tol: float = 0.001,
+        rotation_tol: float = np.deg2rad(2.0),
+        stuck_speed: float = 0.002,
+        stuck_angular_speed: float = np.deg2rad(2.0),
+        stuck_time: float = 0.3,
+        max_step_time: float = 4.0,
+        hold_time: float = 0.3,
+        force_feedforward: bool = False,
+        remember_failed_finals: bool = True,
+    ) -> None:
+        self.planner = planner
+        self.dt = dt
+        self.position_tol = position_tol
+        self.rotation_tol = rotation_tol
+        self.stuck_speed = stuck_speed
+        self.stuck_angular_speed = stuck_angular_speed
+        self.stuck_time = stuck_time
+        self.max_step_time = max_step_time
+        self.hold_time = hold_time
+        self.force_feedforward = force_feedforward
+        self.remember_failed_finals = remember_failed_finals
+        self.reset()
+
+    def reset(self, bottleneck_pose: np.ndarray | None = None) -> None:
+        """Start a run at the bottleneck pose (4x4 world pose of the bottleneck frame, optional)."""
+        if bottleneck_pose is not None:
+            bottleneck_pose = np.asarray(bottleneck_pose, dtype=np.float64)
+            if bottleneck_pose.shape != (4, 4):
+                raise ValueError(f"bottleneck_pose must be a (4, 4) pose, got {bottleneck_pose.shape}")
+        self.bottleneck_pose = bottleneck_pose
+        self.planner.reset()
+        self._target: int | None = None
+        self._step_time = 0.0
+        self._still_time = 0.0
+        self._previous: np.ndarray | None = None
+        self.retries_ = 0
+        self.decisions_ = 0
+        self.done_ = False
+        #: (time, current state, next state, outcome of the previous decision step) per decision.
+        self.trace_: list[tuple[float, int, int, str]] = []
+        self._time = 0.0
+
+    def _speeds(self, d: np.ndarray, velocity: np.ndarray | None) -> tuple[float, float]:
+        if velocity is not None:
+            v = np.asarray(velocity, dtype=np.float64)
+            return float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:6]))
+        if self._previous is None:
+            return np.inf, np.inf
+        diff = (d - self._previous) / self.dt
+        return float(np.linalg.norm(diff[:3])), float(np.linalg.norm(diff[3:6]))
+
+    def _decide(self, d: np.ndarray, outcome: str) -> None:
+        if outcome == "stuck" and self._target is not None:
+            self.retries_ += 1
+            if self.remember_failed_finals and self.planner.is_final[self._target]:
+                self.planner.remember(self._target)
+        self._target = self.planner.next_state(d)
+        self.decisions_ += 1
+        self.trace_.append((self._time, self.planner.last_decision_.current, self._target, outcome))
+        self._step_time = 0.0
+        self._still_time = 0.0
+
+    def step(self, observation) -> ExecutorCommand:
+        """One control step.
+
+        Parameters
+        ----------
+        observation : ndarray of shape (9,), or an object with ``d`` (9,) and optionally ``tcp_velocity`` (6,)
+            d_t in the bottleneck frame; the velocity (m/s, rad/s) is estimated from successive poses when
+            not given.
+        """
+        d = np.asarray(getattr(observation, "d", observation), dtype=np.float64)
+        velocity = getattr(observation, "tcp_velocity", None)
+        if d.shape != (self.planner.means.shape[1],) or not np.all(np.isfinite(d)):
+            raise ValueError(f"observation d must be a finite 9-vector, got {d!r}")
+        lin, ang = self._speeds(d, velocity)
+        self._previous = d.copy()
+        if self._target is None:
+            self._decide(d, "start")
+        else:
+            self._step_time += self.dt
+            still = lin < self.stuck_speed and ang < self.stuck_angular_speed
+            self._still_time = self._still_time + self.dt if still else 0.0
+            goal = self.planner.means[self._target]
+            reached = (
+                np.linalg.norm(d[:3] - goal[:3]) < self.position_tol
+                and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
+            )
+            at_final = self.planner.is_final[self._target]
+            if at_final and reached and self._still_time >= self.hold_time:
+                self.done_ = True
+            elif not self.done_:
+                if reached and not at_final:
+                    self._decide(d, "reached")
+                elif self._still_time >= self.stuck_time or self._step_time >= self.max_step_time:
+                    self._decide(d, "reached" if reached else "stuck")
+        self._time += self.dt
+        goal = self.planner.means[self._target]
+        pose = goal[:6].copy()
+        wrench = -goal[6:9].copy() if self.force_feedforward and goal.shape[0] >= 9 else None
+        world = None
+        if self.bottleneck_pose is not None:
+            local = np.eye(4)
+            local[:3, :3] = _euler_xyz_to_matrix(pose[3:6])
+            local[:3, 3] = pose[:3]
+            world = self.bottleneck_pose @ local
+        return ExecutorCommand(
+            pose=pose, pose_world=world, wrench=wrench, state=self._target, done=self.done_
+        )

@@ -1,0 +1,113 @@
+"""Key-point HMM and executor end to end in a point-robot world where one branch is blocked."""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+
+from netlfd.online.executor import OnlineExecutor
+from netlfd.online.keypoint_hmm import KeyPointHMM, initial_transitions
+from netlfd.online.keypoints import extract_keypoints
+from netlfd.online.pathplan import PathPlanner
+
+_spec = importlib.util.spec_from_file_location(
+    "point_world", pathlib.Path(__file__).with_name("point_world.py")
+)
+pw = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(pw)
+
+LEFT = (0, 2, 4)  # three demonstrations on the left branch, two on the right
+
+
+@pytest.fixture(scope="module")
+def demos():
+    rng = np.random.default_rng(0)
+    return [pw.demonstrate(pw.L_ROUTE if m in LEFT else pw.R_ROUTE, rng) for m in range(5)]
+
+
+@pytest.fixture(scope="module")
+def model(demos):
+    return KeyPointHMM().fit(demos)
+
+
+def run(model, walls, method="greedy", limit_s=30.0, **options):
+    planner = PathPlanner(model, model.final_states_, model.n_demos_, method=method)
+    executor = OnlineExecutor(planner, **options)
+    world = pw.PointWorld(walls)
+    obs = world.reset()
+    executor.reset()
+    path = [obs[:2]]
+    for _ in range(int(limit_s / pw.DT)):
+        command = executor.step(obs)
+        if command.done:
+            break
+        obs = world.step(command.pose)
+        path.append(obs[:2])
+    success = command.done and np.linalg.norm(obs[:2] - pw.GOAL) < 0.002
+    return success, np.asarray(path), executor
+
+
+def test_hmm_keeps_key_points_as_means_and_the_tree_structure(demos, model):
+    kp = model.keypoints_
+    np.testing.assert_array_equal(model.means_, kp.points)
+    A0, p0 = initial_transitions(kp, demos)
+    assert np.all(model.transmat_[A0 == 0] == 0)  # Baum-Welch never creates a transition
+    np.testing.assert_allclose(model.transmat_.sum(axis=1), 1.0)
+    assert model.startprob_[0] == pytest.approx(1.0)
+    # covariances are learned: the Baum-Welch objective rose from the initial model
+    history = model.hmm_.monitor_.history
+    assert history[-1] > history[0] and np.all(np.diff(history) > -1e-6 * abs(history[0]))
+    for m in range(5):  # each chain: from the first state, strictly forward to its final state
+        chain = kp.chain(m)
+        assert all(A0[a, b] > 0 for a, b in zip(chain[:-1], chain[1:], strict=True))
+        assert A0[chain[-1], chain[-1]] == 1.0
+
+
+@pytest.mark.parametrize("method", ["greedy", "exact"])
+def test_free_world_follows_the_most_demonstrated_branch(model, method):
+    ok, path, ex = run(model, (), method)
+    assert ok and ex.retries_ == 0
+    assert path[:, 0].min() < -0.015 and path[:, 0].max() < 0.005
+
+
+@pytest.mark.parametrize("method", ["greedy", "exact"])
+def test_blocked_branch_succeeds_through_the_other_branch(model, method):
+    ok, path, ex = run(model, (pw.LEFT_WALL,), method)
+    assert ok
+    assert ex.retries_ >= 1
+    assert path[:, 0].min() < -0.015  # tried the left branch first
+    assert path[:, 0].max() > 0.015  # and got there through the right one
+    outcomes = [t[3] for t in ex.trace_]
+    assert "stuck" in outcomes
+
+
+def test_replaying_a_left_demonstration_fails_in_the_blocked_world(demos):
+    world = pw.PointWorld((pw.LEFT_WALL,))
+    obs = world.reset()
+    for d in demos[0]:
+        obs = world.step(d[:6])
+    assert np.linalg.norm(obs[:2] - pw.GOAL) > 0.01
+
+
+def test_executor_output_and_validation(model):
+    planner = PathPlanner(model, model.final_states_, model.n_demos_)
+    ex = OnlineExecutor(planner, force_feedforward=True)
+    bottleneck = np.eye(4)
+    bottleneck[:3, 3] = (0.5, 0.0, 0.3)
+    ex.reset(bottleneck)
+    c = ex.step(np.zeros(9))
+    np.testing.assert_allclose(c.pose, planner.means[c.state][:6])
+    np.testing.assert_allclose(c.pose_world[:3, 3], bottleneck[:3, 3] + c.pose[:3])
+    np.testing.assert_allclose(c.wrench, -planner.means[c.state][6:9])
+    with pytest.raises(ValueError, match="9-vector"):
+        ex.step(np.full(9, np.nan))
+    with pytest.raises(ValueError, match="bottleneck_pose"):
+        ex.reset(np.eye(3))
+
+
+def test_keypoints_are_few_compared_to_samples(demos):
+    kp = extract_keypoints(demos)
+    assert 5 < kp.n_points < 40

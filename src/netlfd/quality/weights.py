@@ -1,0 +1,342 @@
+"""NetLfD demonstration-quality weights (Sec. IV-B): Delay_w, ForceRMSE_LF, HSSIM, 1-RATE and Oracle.
+
+Each metric is computed per demonstration (constant delay) or per block of ``block_s`` seconds
+(time-varying delay, block mean of each metric), then normalised across one participant's demonstrations
+as in Table I of NetLfD, so that the best demonstration (or block) gets 1:
+
+* higher-is-better metrics (HSSIM, 1-RATE): ``w = v / max v``;
+* lower-is-better metrics (delay, ForceRMSE_LF, Oracle position/force RMSE), the "inversely proportional
+  normalisation to (0, 1]": ``w = min v / v`` (``0 / 0 = 1``).
+
+A block without information (no aligned force, no output energy, no contact for Oracle) gets weight 1 and
+does not take part in the normalisation. Weights are finite and lie in [0, 1].
+
+Block weights become per-sample weights aligned with the learner's demonstration: sample ``j`` of
+``Recording.demonstration(rate_hz, segment)`` lies at tick ``ticks[j]`` and takes the weight of the block
+containing that tick (:meth:`WeightTable.per_sample`, :func:`sample_weights`). The default rate is 100 Hz.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from netlfd.envs.writing import WritingTask
+from netlfd.quality.alignment import aligned_forces
+from netlfd.quality.evaluation import evaluate_trajectory, sample_errors
+from netlfd.quality.hssim import hssim_map
+from netlfd.teleop.recording import Recording
+
+__all__ = [
+    "METRICS",
+    "HIGHER_IS_BETTER",
+    "demonstration_metrics",
+    "normalise",
+    "WeightTable",
+    "weight_table",
+    "sample_weights",
+]
+
+METRICS = ("hssim", "force_rmse_lf", "one_minus_rate", "delay_w", "oracle_force", "oracle_position")
+HIGHER_IS_BETTER = {
+    "hssim": True,
+    "force_rmse_lf": False,
+    "one_minus_rate": True,
+    "delay_w": False,
+    "oracle_force": False,
+    "oracle_position": False,
+}
+METRIC_TITLES = {
+    "hssim": "HSSIM",
+    "force_rmse_lf": "ForceRMSE_LF",
+    "one_minus_rate": "1-RATE",
+    "delay_w": "Delay_w",
+    "oracle_force": "Oracle force",
+    "oracle_position": "Oracle pos.",
+}
+
+
+def _task_of(rec: Recording) -> WritingTask:
+    d = rec.meta.get("task")
+    return WritingTask.from_dict(d) if d else WritingTask()
+
+
+def _block_mean(values: np.ndarray, mask: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    out = np.full(len(starts), np.nan)
+    for b, (lo, hi) in enumerate(zip(starts, ends, strict=True)):
+        m = mask[lo:hi]
+        if m.any():
+            out[b] = float(np.mean(values[lo:hi][m]))
+    return out
+
+
+def is_constant_delay(rec: Recording) -> bool:
+    """Whether both directions of the recording have one constant delay."""
+    return all(np.ptp(rec[f"delay_{d}"]) < 1e-12 for d in ("l2r", "r2l"))
+
+
+def demonstration_metrics(
+    rec: Recording,
+    block_s: float | None = None,
+    *,
+    window: str = "contact",
+    task: WritingTask | None = None,
+    alignment: str = "delay",
+    component: str = "vector",
+    hssim_kwargs: dict | None = None,
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Raw metric values of one demonstration, per demonstration or per block.
+
+    Parameters
+    ----------
+    rec : Recording
+    block_s : float, optional
+        Block length in s; ``None`` = one value for the whole window.
+    window : {"contact", "all"}
+        Part of the recording that is scored: from the first to the last tick in contact (the letter
+        itself; default), or everything including approach and lift-off. Blocks start at the window start.
+    task : WritingTask, optional
+        Reference for Oracle (default: the task stored in the recording).
+    alignment : {"delay", "held_packet"}
+        See :mod:`netlfd.quality.alignment`.
+    component : {"vector", "z"}
+        Force used by HSSIM and ForceRMSE_LF (3-D, or the normal component).
+    hssim_kwargs : dict, optional
+        Parameters of :func:`netlfd.quality.hssim.hssim_map`.
+
+    Returns
+    -------
+    values : dict of str to ndarray, shape (n_blocks,)
+        Keys :data:`METRICS`: ``hssim`` in [0, 1], ``force_rmse_lf`` (N), ``one_minus_rate`` in [0, 1],
+        ``delay_w`` (the mean one-way delay, s), ``oracle_force`` (N) and ``oracle_position`` (m); NaN marks
+        a block without information.
+    block_starts : ndarray of int64, shape (n_blocks,)
+        First tick of each block.
+    """
+    task = _task_of(rec) if task is None else task
+    n = rec.n_ticks
+    if float(np.max(rec["delay_r2l"])) >= rec.duration:
+        raise ValueError(
+            f"demonstration_metrics: recording {rec.label!r}: the delay ({np.max(rec['delay_r2l'])} s) is "
+            f"longer than the demonstration ({rec.duration} s)"
+        )
+    if window == "contact":
+        lo, hi = rec.contact_range(task.f_deposit)
+    elif window == "all":
+        lo, hi = 0, n
+    else:
+        raise ValueError(f"demonstration_metrics: window must be 'contact' or 'all', got {window!r}")
+    if block_s is None:
+        bt = hi - lo
+    else:
+        if not block_s > 0:
+            raise ValueError(f"demonstration_metrics: block_s must be > 0 s, got {block_s}")
+        bt = max(1, round(block_s / rec.dt))
+    starts = np.arange(lo, hi, bt, dtype=np.int64)
+    ends = np.minimum(starts + bt, hi)
+    inside = np.zeros(n, dtype=bool)
+    inside[lo:hi] = True
+
+    delay = 0.5 * (np.asarray(rec["delay_l2r"]) + np.asarray(rec["delay_r2l"]))
+    ref, test, valid = aligned_forces(rec, alignment, component)
+    if not valid[lo:hi].any():
+        raise ValueError(f"demonstration_metrics: recording {rec.label!r} has no aligned force sample")
+    diff = np.reshape(test - ref, (n, -1))
+    err2 = np.sum(diff**2, axis=1)
+    k0 = int(np.argmax(valid))
+    local = np.zeros(n)
+    local[k0:] = hssim_map(ref[k0:], test[k0:], fs=1.0 / rec.dt, **(hssim_kwargs or {}))
+    scored = valid & inside
+    out = {
+        "hssim": _block_mean(local, scored, starts, ends),
+        "force_rmse_lf": np.sqrt(_block_mean(err2, scored, starts, ends)),
+        "delay_w": _block_mean(delay, inside, starts, ends),
+    }
+    # RATE from the energy increments inside each block (spec 4.7)
+    sig = rec.signals
+    w = np.concatenate([[0.0], sig["w1"].sum(axis=1) + sig["w2"].sum(axis=1)])
+    e = np.concatenate([[0.0], sig["e2_des"].sum(axis=1) + sig["e4_des"].sum(axis=1)])
+    dw, de = w[ends] - w[starts], e[ends] - e[starts]
+    rate = np.clip(dw / (de + 1e-9), 0.0, 1.0)
+    out["one_minus_rate"] = np.where(de < 1e-6, np.nan, 1.0 - rate)
+    if block_s is None:
+        pos, frc = evaluate_trajectory(task, rec["x_f"][lo:hi], rec["f_n"][lo:hi])
+        out["oracle_position"] = np.array([pos])
+        out["oracle_force"] = np.array([frc])
+    else:
+        contact = (np.asarray(rec["f_n"]) > task.f_deposit) & inside
+        dist = np.zeros(n)
+        ferr = np.zeros(n)
+        if contact.any():
+            dist[contact], ferr[contact] = sample_errors(task, rec["x_f"][contact], rec["f_n"][contact])
+        out["oracle_position"] = np.sqrt(_block_mean(dist**2, contact, starts, ends))
+        out["oracle_force"] = np.sqrt(_block_mean(ferr**2, contact, starts, ends))
+    return {m: out[m] for m in METRICS}, starts
+
+
+def normalise(values: list[np.ndarray], higher_is_better: bool) -> list[np.ndarray]:
+    """Table-I normalisation across demonstrations (and blocks): the best value gets weight 1.
+
+    Parameters
+    ----------
+    values : list of ndarray, shape (n_blocks_m,)
+        Raw values per demonstration; NaN = no information (weight 1).
+    higher_is_better : bool
+        ``w = v / max v`` if True, else ``w = min v / v``.
+
+    Returns
+    -------
+    list of ndarray
+        Weights in [0, 1], same shapes.
+    """
+    flat = np.concatenate([np.ravel(v) for v in values]) if values else np.array([])
+    finite = flat[np.isfinite(flat)]
+    if np.any(finite < 0):
+        raise ValueError("normalise: metric values must be >= 0")
+    out = []
+    for v in values:
+        v = np.asarray(v, dtype=float)
+        w = np.ones_like(v)
+        ok = np.isfinite(v)
+        if finite.size:
+            if higher_is_better:
+                top = finite.max()
+                w[ok] = v[ok] / top if top > 0 else 1.0
+            else:
+                low = finite.min()
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    r = np.where(v[ok] > 0, low / v[ok], 1.0)
+                w[ok] = r
+        out.append(np.clip(w, 0.0, 1.0))
+    return out
+
+
+@dataclass
+class WeightTable:
+    """Raw metric values and normalised weights of one participant's demonstrations.
+
+    Attributes
+    ----------
+    labels : list of str
+        Demonstration names.
+    delays : list of float
+        Mean one-way delay of each demonstration, s.
+    block_s : float or None
+        Block length (None: one value per demonstration).
+    block_starts : list of ndarray of int64, shape (n_blocks_m,)
+        First tick of each block of each demonstration.
+    raw, weights : dict of str to list of ndarray, shape (n_blocks_m,)
+        Per metric of :data:`METRICS`.
+    """
+
+    labels: list[str]
+    delays: list[float]
+    block_s: float | None
+    block_starts: list[np.ndarray] = field(default_factory=list)
+    raw: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    weights: dict[str, list[np.ndarray]] = field(default_factory=dict)
+
+    def demonstration_weights(self, metric: str) -> np.ndarray:
+        """Weight of each demonstration (block mean for block-wise weights), shape (M,)."""
+        self._check(metric)
+        return np.array([float(np.mean(w)) for w in self.weights[metric]])
+
+    def _check(self, metric: str) -> None:
+        if metric not in self.weights:
+            raise ValueError(f"WeightTable: unknown metric {metric!r}; choose from {list(self.weights)}")
+
+    def per_sample(
+        self, metric: str, recordings: list[Recording], rate_hz: float = 100.0, segment: str = "all"
+    ) -> list[np.ndarray]:
+        """Per-sample weights aligned with ``Recording.demonstration(rate_hz, segment)``.
+
+        A sample takes the weight of the block containing its tick; samples before the first or after the
+        last block (approach and lift-off when the window is the contact phase) take the nearest block's.
+
+        Returns
+        -------
+        list of ndarray, shape (T_m,)
+            One array per demonstration, for ``sample_weight`` of the weighted models.
+        """
+        self._check(metric)
+        if len(recordings) != len(self.labels):
+            raise ValueError(
+                f"WeightTable.per_sample: {len(recordings)} recordings for {len(self.labels)} demonstrations"
+            )
+        out = []
+        for rec, w, starts in zip(recordings, self.weights[metric], self.block_starts, strict=True):
+            ticks = rec.demonstration_ticks(rate_hz, segment)
+            b = np.clip(np.searchsorted(starts, ticks, side="right") - 1, 0, len(w) - 1)
+            out.append(np.asarray(w, dtype=float)[b])
+        return out
+
+    def rows(self) -> list[dict[str, float | str]]:
+        """One Table-I row per demonstration: label, delay and the demonstration weight of each metric."""
+        return [
+            {"demo": lab, "delay_s": d, **{m: float(self.demonstration_weights(m)[i]) for m in self.weights}}
+            for i, (lab, d) in enumerate(zip(self.labels, self.delays, strict=True))
+        ]
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :meth:`rows` (weights) and the raw values (``raw_<metric>``) as CSV."""
+        path = Path(path)
+        rows = self.rows()
+        for i, r in enumerate(rows):
+            for m in self.raw:
+                r[f"raw_{m}"] = float(np.nanmean(self.raw[m][i])) if np.isfinite(self.raw[m][i]).any() else ""
+        with path.open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        return path
+
+
+def weight_table(recordings: list[Recording], block_s: float | None | str = "auto", **kwargs) -> WeightTable:
+    """Metrics and Table-I weights of one participant's demonstrations.
+
+    Parameters
+    ----------
+    recordings : list of Recording
+    block_s : float, None or "auto"
+        Block length in s; None: per demonstration; "auto" (default): per demonstration when every
+        recording has a constant delay, else 1 s blocks (NetLfD).
+    **kwargs
+        Passed to :func:`demonstration_metrics`.
+    """
+    if not recordings:
+        raise ValueError("weight_table: no recordings")
+    if block_s == "auto":
+        block_s = None if all(is_constant_delay(r) for r in recordings) else 1.0
+    raw: dict[str, list[np.ndarray]] = {m: [] for m in METRICS}
+    starts = []
+    for rec in recordings:
+        vals, st = demonstration_metrics(rec, block_s, **kwargs)
+        starts.append(st)
+        for m in METRICS:
+            raw[m].append(vals[m])
+    weights = {m: normalise(raw[m], HIGHER_IS_BETTER[m]) for m in METRICS}
+    return WeightTable(
+        labels=[r.label for r in recordings],
+        delays=[r.mean_delay() for r in recordings],
+        block_s=block_s,  # type: ignore[arg-type]
+        block_starts=starts,
+        raw=raw,
+        weights=weights,
+    )
+
+
+def sample_weights(
+    recordings: list[Recording],
+    metric: str = "hssim",
+    rate_hz: float = 100.0,
+    segment: str = "all",
+    block_s: float | None | str = "auto",
+    **kwargs,
+) -> list[np.ndarray]:
+    """Per-sample weights of ``metric`` aligned with each ``Recording.demonstration(rate_hz, segment)``."""
+    if metric not in METRICS:
+        raise ValueError(f"sample_weights: unknown metric {metric!r}; choose from {METRICS}")
+    return weight_table(recordings, block_s, **kwargs).per_sample(metric, recordings, rate_hz, segment)

@@ -121,3 +121,17 @@ def test_simulated_demonstration_is_a_letter_c():
 def test_bad_simulate_inputs(kw):
     with pytest.raises((ValueError, AttributeError)):
         simulate(**kw)
+
+
+def test_recording_rejects_mismatched_signals():
+    from netlfd.teleop import Recording
+
+    rec = simulate(participant=0, delay=0.0, seed=0)
+    sig = dict(rec.signals)
+    sig["f_l"] = sig["f_l"][:-3]
+    with pytest.raises(ValueError, match="f_l"):
+        Recording(sig, rec.dt, rec.meta)
+    sig = dict(rec.signals)
+    del sig["x_f"]
+    with pytest.raises(ValueError, match="missing"):
+        Recording(sig, rec.dt, rec.meta)

@@ -1,0 +1,75 @@
+"""HDF5 round trip is exact; truncated, foreign and incomplete files give clear errors."""
+
+import h5py
+import numpy as np
+import pytest
+
+from netlfd.data import load_recording, load_recordings, save_recording, save_recordings
+from netlfd.quality import weight_table
+from netlfd.teleop import Channel, Participant, SinusoidalDelay, simulate
+
+
+@pytest.fixture(scope="module")
+def recs():
+    return [
+        simulate(participant=Participant.sample(3), delay=0.2, seed=1, label="const"),
+        simulate(participant=1, delay=Channel(SinusoidalDelay.netlfd(1), loss_r2l=0.1), seed=2),
+    ]
+
+
+def test_round_trip_is_exact(tmp_path, recs):
+    path = save_recordings(tmp_path / "d.h5", recs)
+    back = load_recordings(path)
+    assert len(back) == 2
+    for a, b in zip(recs, back, strict=True):
+        assert a.dt == b.dt and a.meta == b.meta and a.label == b.label
+        assert set(a.signals) == set(b.signals)
+        for k in a.signals:
+            x, y = np.asarray(a.signals[k]), b.signals[k]
+            assert x.dtype == y.dtype and x.shape == y.shape, k
+            assert np.array_equal(x, y), k
+    # what is computed from a loaded recording equals what is computed from the original
+    w0 = weight_table(recs[:1]).raw
+    w1 = weight_table(back[:1]).raw
+    for m in w0:
+        np.testing.assert_array_equal(w0[m][0], w1[m][0])
+    single = load_recording(save_recording(tmp_path / "one.h5", recs[0]))
+    assert np.array_equal(single["x_f"], recs[0]["x_f"])
+
+
+def test_truncated_file(tmp_path, recs):
+    path = save_recordings(tmp_path / "d.h5", recs)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="truncated|corrupt|incomplete"):
+        load_recordings(cut)
+
+
+def test_foreign_files(tmp_path):
+    txt = tmp_path / "notes.h5"
+    txt.write_text("hello")
+    with pytest.raises(ValueError, match="not a readable HDF5"):
+        load_recordings(txt)
+    other = tmp_path / "other.h5"
+    with h5py.File(other, "w") as f:
+        f["x"] = np.arange(3)
+    with pytest.raises(ValueError, match="not a netlfd recordings file"):
+        load_recordings(other)
+    with pytest.raises(FileNotFoundError):
+        load_recordings(tmp_path / "missing.h5")
+
+
+def test_incomplete_and_newer_files(tmp_path, recs):
+    path = save_recordings(tmp_path / "d.h5", recs[:1])
+    with h5py.File(path, "a") as f:
+        del f["recordings/000000/signals/f_l"]
+    with pytest.raises(ValueError, match="misses signals"):
+        load_recordings(path)
+    path = save_recordings(tmp_path / "e.h5", recs[:1])
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = 99
+    with pytest.raises(ValueError, match="schema version"):
+        load_recordings(path)
+    with pytest.raises(ValueError):
+        save_recordings(tmp_path / "empty.h5", [])

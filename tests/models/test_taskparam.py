@@ -166,6 +166,25 @@ def test_save_load_round_trip(tmp_path):
     np.testing.assert_array_equal(loaded.predict(X[0], F[0]), model.predict(X[0], F[0]))
 
 
+def test_sampling_follows_the_global_product():
+    X, F = reach_data(seed=9, n_demos=4, T=60)
+    model = TPHSMM(n_states=3, n_iter=10, random_state=0).fit(X, F)
+    new = frames_for(np.array([1.0, 1.0]), np.array([1.5, 0.5]))
+    mean, cov = model.to_global(new)
+    Y, states = model.sample(4000, new, random_state=1)
+    for i in range(3):
+        np.testing.assert_allclose(
+            Y[states == i].mean(axis=0),
+            mean[i],
+            atol=5 * np.sqrt(cov[i].max()) / np.sqrt((states == i).sum()) + 1e-4,
+        )
+    gmm = TPGaussianMixture(n_states=3, random_state=0).fit(X, F)
+    Z, labels = gmm.sample(3000, new, random_state=2)
+    g_mean, _ = gmm.to_global(new)
+    i = np.bincount(labels).argmax()
+    assert np.linalg.norm(Z[labels == i].mean(axis=0) - g_mean[i]) < 0.01
+
+
 def test_bad_input_names_demonstration_and_frame():
     X, F = reach_data(seed=8, n_demos=3, T=30)
     bad = [list(f) for f in F]

@@ -8,6 +8,7 @@ from netlfd.control.attractor import (
 )
 from netlfd.control.force import DirectForceController
 from netlfd.control.lqt import LQT, LQTTracker, integrator_chain
+from netlfd.control.observer import MomentumObserver
 from netlfd.control.reproduction import Reproduction, reproduce
 from netlfd.control.variable_impedance import VariableImpedanceController
 
@@ -15,6 +16,7 @@ __all__ = [
     "LQT",
     "DirectForceController",
     "LQTTracker",
+    "MomentumObserver",
     "Reproduction",
     "VariableImpedanceController",
     "derivatives",

@@ -154,12 +154,12 @@ class GaussianHMM(GaussianEmissionModel):
             "emission": EmissionStats(self.means_.copy(), self.covariance_type == "diag"),
         }
         objective = 0.0
-        for x, w in zip(seqs, weights, strict=True):
+        for m, (x, w) in enumerate(zip(seqs, weights, strict=True)):
             if not w.any():  # contributes nothing to Q_w: skip its forward-backward
                 continue
             log_lik, post, xi = self._forward_backward(self._log_emission(x), w[:-1] * w[1:])
             if not np.isfinite(log_lik):
-                raise FloatingPointError("a demonstration has zero likelihood under the model")
+                raise FloatingPointError(f"demonstration {m} has zero likelihood under the model")
             objective += w.mean() * log_lik
             stats["start"] += w[0] * post[0]
             stats["start_mass"] += w[0]

@@ -12,6 +12,9 @@ import typer
 app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: learning in-contact skills")
 study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")
 app.add_typer(study_app, name="study")
+from netlfd.teleop.cli import teleop_app  # noqa: E402
+
+app.add_typer(teleop_app, name="teleop")
 
 
 @app.command()

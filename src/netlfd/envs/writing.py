@@ -164,6 +164,27 @@ class WritingTask:
         s = np.linspace(0.0, 1.0, n)
         return np.column_stack([self.path(s), self.force(s)])
 
+    def nearest_progress(self, xy: np.ndarray) -> np.ndarray:
+        """Progress ``s`` of the letter point closest to each point (the arc's angle, clipped to [0, 1]).
+
+        Parameters
+        ----------
+        xy : array_like, shape (N, 2)
+            Points in the surface plane, m.
+
+        Returns
+        -------
+        s : ndarray, shape (N,)
+        """
+        xy = np.asarray(xy, dtype=float)
+        th0, th1 = np.deg2rad(self.theta0_deg), np.deg2rad(self.theta1_deg)
+        ang = np.arctan2(xy[:, 1] - self.center[1], xy[:, 0] - self.center[0])
+        # unwrap into [th0 - gap/2, th0 - gap/2 + 2 pi) so that the gap of the "C" splits evenly
+        gap = 2 * np.pi - abs(th1 - th0)
+        base = th0 - 0.5 * gap
+        ang = base + np.mod(ang - base, 2 * np.pi)
+        return np.clip((ang - th0) / (th1 - th0), 0.0, 1.0)
+
     def start_position(self) -> np.ndarray:
         """Start of a demonstration, shape (3,): above ``p(0)``, ``start_height`` over the surface."""
         p0 = self.path(np.array([0.0]))[0]

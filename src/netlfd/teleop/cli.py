@@ -1,0 +1,93 @@
+"""``netlfd teleop simulate|weights``: simulate a demonstration; print Table-I weights of recordings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+teleop_app = typer.Typer(no_args_is_help=True, help="Teleoperation simulator and demonstration weights.")
+
+
+@teleop_app.command("simulate")
+def simulate_cmd(
+    delay: float = typer.Option(
+        0.3, help="Constant one-way delay (s), or the sinusoid's mean with --profile sine."
+    ),
+    profile: str = typer.Option(
+        "constant", help="Delay profile: constant | sine (NetLfD 0.15-0.45 s, 15 s)."
+    ),
+    demo: int = typer.Option(0, help="Demonstration index j (sine phase 0.7 pi j)."),
+    participant: int = typer.Option(0, help="Participant index of the seeded population."),
+    seed: int = typer.Option(0, help="Seed of this demonstration."),
+    dbp: float = typer.Option(0.15, help="Deadband parameter in [0, 1)."),
+    passivity: str = typer.Option("tdpa_er", help="tdpa_er | tdpa | off."),
+    out: Path = typer.Option(Path("demo.h5"), help="HDF5 file to write."),
+    png: Path | None = typer.Option(None, help="Figure path (default: OUT with .png)."),
+) -> None:
+    """Simulate one letter-writing demonstration and write it (HDF5) with a PNG of it."""
+    from netlfd.data import save_recording
+    from netlfd.teleop import DeadbandConfig, PassivityConfig, SinusoidalDelay, simulate
+    from netlfd.teleop.figure import plot_recording
+    from netlfd.teleop.passivity import dissipation_ratio
+
+    try:
+        if profile == "constant":
+            d = delay
+        elif profile == "sine":
+            base = SinusoidalDelay.netlfd(demo)
+            d = SinusoidalDelay(delay, base.amplitude, base.period, base.phase)
+        else:
+            raise ValueError(f"--profile must be 'constant' or 'sine', got {profile!r}")
+        rec = simulate(
+            participant=participant,
+            delay=d,
+            seed=seed,
+            deadband=DeadbandConfig(dbp=dbp),
+            passivity=PassivityConfig(mode=passivity),
+            label=f"p{participant}-{profile}{delay:g}-j{demo}-s{seed}",
+        )
+    except ValueError as err:
+        raise typer.BadParameter(str(err)) from err
+    save_recording(out, rec)
+    fig = plot_recording(rec, png if png is not None else out.with_suffix(".png"))
+    rates = rec.packet_rates()
+    typer.echo(
+        f"{rec.label}: {rec.duration:.2f} s, completed={rec.meta['completed']}, "
+        f"RATE={dissipation_ratio(rec):.3f}, packets/s L2R {rates['l2r']:.0f} R2L {rates['r2l']:.0f}"
+    )
+    typer.echo(f"wrote {out} and {fig}")
+
+
+@teleop_app.command("weights")
+def weights_cmd(
+    files: list[Path] = typer.Argument(..., help="HDF5 recordings (one participant's demonstrations)."),
+    block: str = typer.Option("auto", help="auto | none | block length in s."),
+    alignment: str = typer.Option("delay", help="delay | held_packet."),
+    csv: Path | None = typer.Option(None, help="Also write the weights as CSV."),
+) -> None:
+    """Print the Table I-style weights of the demonstrations in FILES."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from netlfd.data import load_recordings
+    from netlfd.quality import weight_table
+    from netlfd.quality.weights import METRIC_TITLES
+
+    try:
+        recs = [r for f in files for r in load_recordings(f)]
+        block_s: float | None | str = "auto" if block == "auto" else None if block == "none" else float(block)
+        wt = weight_table(recs, block_s, alignment=alignment)
+    except (ValueError, FileNotFoundError) as err:
+        raise typer.BadParameter(str(err)) from err
+    kind = "per demonstration" if wt.block_s is None else f"block mean of {wt.block_s:g} s blocks"
+    table = Table(title=f"Demonstration weights ({kind})")
+    table.add_column("Demo")
+    table.add_column("Delay (s)", justify="right")
+    for m in wt.weights:
+        table.add_column(METRIC_TITLES[m], justify="right")
+    for row in wt.rows():
+        table.add_row(str(row["demo"]), f"{row['delay_s']:.2f}", *[f"{row[m]:.2f}" for m in wt.weights])
+    Console().print(table)
+    if csv is not None:
+        typer.echo(f"wrote {wt.to_csv(csv)}")

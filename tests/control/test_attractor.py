@@ -112,8 +112,6 @@ def test_unexcited_state_and_bad_input_raise():
     bad = x.copy()
     bad[7, 0] = np.nan
     with pytest.raises(ValueError, match="demonstration 0: .*sample 7"):
-        estimate_state_stiffness(
-            [bad], [x], [x], None, [np.zeros(50, dtype=int)], np.zeros((1, 2)), 1.0
-        )
+        estimate_state_stiffness([bad], [x], [x], None, [np.zeros(50, dtype=int)], np.zeros((1, 2)), 1.0)
     with pytest.raises(ValueError, match="positive definite"):
         virtual_attractor(x, x, x, None, np.diag([1.0, 0.0]), 1.0)

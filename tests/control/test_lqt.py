@@ -116,6 +116,10 @@ def test_bad_input_is_rejected():
         lqt.solve(np.zeros((10, 3)), np.eye(3))
     with pytest.raises(ValueError, match="precisions"):
         lqt.solve(mu, np.eye(3))
+    with pytest.raises(ValueError, match="semi-definite; time step 4"):
+        Q = np.tile(np.eye(2), (10, 1, 1))
+        Q[4] = -np.eye(2)
+        lqt.solve(mu, Q)
     with pytest.raises(ValueError, match="method"):
         lqt.solve(mu, np.eye(2), method="qp")
     with pytest.raises(ValueError, match="positive definite"):

@@ -172,21 +172,22 @@ class LQT:
             raise ValueError(f"means must have shape (T, k) with T >= 2, got {mu.shape}")
         T, m = mu.shape
         if m > d or m % self.n_dims:
-            raise ValueError(
-                f"means have {m} columns; expected a multiple of n_dims={self.n_dims} up to {d}"
-            )
+            raise ValueError(f"means have {m} columns; expected a multiple of n_dims={self.n_dims} up to {d}")
         if Q.ndim == 2:
             Q = np.broadcast_to(Q, (T, *Q.shape))
         if Q.shape != (T, m, m):
-            raise ValueError(
-                f"precisions must have shape ({T}, {m}, {m}) or ({m}, {m}), got {Q.shape}"
-            )
+            raise ValueError(f"precisions must have shape ({T}, {m}, {m}) or ({m}, {m}), got {Q.shape}")
         for name, arr in (("means", mu), ("precisions", Q)):
             bad = np.flatnonzero(~np.isfinite(arr.reshape(T, -1)).all(axis=1))
             if bad.size:
                 raise ValueError(f"{name} contain NaN or inf at time step {bad[0]}")
-        if not np.allclose(Q, np.swapaxes(Q, 1, 2), atol=1e-10 * (1 + np.abs(Q).max())):
+        scale = 1.0 + np.abs(Q).max()
+        if not np.allclose(Q, np.swapaxes(Q, 1, 2), atol=1e-10 * scale):
             raise ValueError("precisions must be symmetric")
+        low = np.linalg.eigvalsh(0.5 * (Q + np.swapaxes(Q, 1, 2))).min(axis=1)
+        if (low < -1e-10 * scale).any():
+            t = int(np.flatnonzero(low < -1e-10 * scale)[0])
+            raise ValueError(f"precisions must be positive semi-definite; time step {t} is not")
         mu_full = np.zeros((T, d))
         mu_full[:, :m] = mu
         Q_full = np.zeros((T, d, d))

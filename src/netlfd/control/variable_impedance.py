@@ -44,9 +44,7 @@ class VariableImpedanceController:
         if K.ndim != 3 or K.shape[1] != K.shape[2]:
             raise ValueError(f"stiffness must have shape (K, D, D), got {K.shape}")
         D = K.shape[1]
-        self._stiffness = np.stack(
-            [gain_matrix(Ki, D, f"stiffness of state {i}") for i, Ki in enumerate(K)]
-        )
+        self._stiffness = np.stack([gain_matrix(Ki, D, f"stiffness of state {i}") for i, Ki in enumerate(K)])
         if isinstance(damping, str):
             if damping != "critical":
                 raise ValueError(f"damping must be 'critical' or a gain, got {damping!r}")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
 
-from netlfd.models import load, save
+from netlfd.models import GMR, load, save
 from netlfd.models.frames import Frame
 from netlfd.models.taskparam import TPHSMM, TPGaussianMixture
 
@@ -128,6 +128,32 @@ def test_tp_gmm_generalises_to_new_frames():
         order = np.argsort(mean[:, 0])
         assert np.linalg.norm(mean[order[0], 1:] - s) < 0.02
         assert np.linalg.norm(mean[order[-1], 1:] - g) < 0.02
+
+
+def test_global_model_feeds_gmr_and_reproduction():
+    """TP-GMM + GMR on time: the regressed path for new frames starts and ends at the new points."""
+    X, F = reach_data(seed=10)
+    t = np.linspace(0.0, 1.0, len(X[0]))[:, None]
+
+    def with_time(frames):
+        out = []
+        for f in frames:
+            A = np.eye(3)
+            A[1:, 1:] = f.A
+            out.append(Frame(A, np.concatenate([[0.0], f.b])))
+        return out
+
+    model = TPGaussianMixture(n_states=6, random_state=0).fit(
+        [np.hstack([t, x]) for x in X], [with_time(f) for f in F]
+    )
+    s, g = np.array([0.4, -0.6]), np.array([1.0, -0.1])
+    glob = model.global_model(with_time(frames_for(s, g)))
+    assert type(glob).__name__ == "GaussianMixture"
+    np.testing.assert_allclose(glob.weights_, model.weights_)
+    mu, _ = GMR(glob, in_dims=[0], out_dims=[1, 2]).predict(np.array([[0.0], [1.0]]))
+    assert np.linalg.norm(mu[0] - s) < 0.02 and np.linalg.norm(mu[1] - g) < 0.02
+    hsmm = TPHSMM(n_states=4, n_iter=10, random_state=0).fit(X, F).global_model(frames_for(s, g))
+    assert type(hsmm).__name__ == "HSMM" and hsmm.forward_variable(n_steps=20).shape == (20, 4)
 
 
 def test_time_varying_constant_frames_equal_static_frames():

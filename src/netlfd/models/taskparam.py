@@ -86,6 +86,27 @@ class _TaskParameterized:
         mean, cov, prec = product_of_frames(checked, self.frame_means_, self.frame_covariances_)
         return (mean, cov, prec) if return_precision else (mean, cov)
 
+    def global_model(self, frames):
+        """The core model (GaussianMixture or HSMM) with its Gaussians moved to static ``frames``.
+
+        Priors, transitions and durations are shared; means and covariances are the frame product
+        (:meth:`to_global`). The result works with everything that takes a core model, e.g.
+        ``GMR(tp_gmm.global_model(frames), in_dims=[0], out_dims=[1, 2])``.
+        """
+        mean, cov = self.to_global(frames)
+        if mean.ndim == 3:
+            raise ValueError("global_model needs static frames; use to_global for time-varying ones")
+        core = self._core_class
+        params = core().get_params(deep=False)
+        model = core(**{k: v for k, v in self.get_params(deep=False).items() if k in params})
+        skip = {"means_", "covariances_", "n_frames_", "frame_dim_", "n_features_in_"}
+        for key, value in vars(self).items():
+            if key.endswith("_") and key not in skip:
+                setattr(model, key, value)
+        model.means_, model.covariances_ = mean, cov
+        model.n_features_in_ = mean.shape[1]
+        return model
+
     def _check_is_fitted(self) -> None:
         if not hasattr(self, "means_"):
             raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")
@@ -226,6 +247,8 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
         )
         self.n_init = n_init
 
+    _core_class = GaussianMixture
+
     def score_samples(self, X: np.ndarray, frames) -> np.ndarray:
         """Log-likelihood of each sample of one demonstration, shape (T,)."""
         self._check_is_fitted()
@@ -313,6 +336,8 @@ class TPHSMM(_TaskParameterized, HSMM):
             random_state=random_state,
         )
         self.n_init = n_init
+
+    _core_class = HSMM
 
     def forward_variable(
         self, X: np.ndarray | None = None, frames=None, n_steps: int | None = None

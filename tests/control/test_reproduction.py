@@ -55,6 +55,8 @@ def test_tp_hsmm_reproduction_reaches_new_goal_from_new_start():
         X.append(reach(s, g, 100) + rng.normal(scale=0.002, size=(100, 2)))
         F.append(frames_for(s, g))
     model = TPHSMM(n_states=6, topology="left-right", random_state=0).fit(X, F)
+    with pytest.raises(ValueError, match="needs the frames"):
+        reproduce(model, LQT(DT, 2), 50)
     for s, g in NEW_SITUATIONS:
         rep = reproduce(model, LQT(DT, 2, control_cost=1e-4), 130, frames=frames_for(s, g))
         traj = rep.trajectory[:, :2]

@@ -81,6 +81,8 @@ def reproduce(
     h = model.forward_variable(n_steps=n_steps)
     states = h.argmax(axis=1)
     if frames is None:
+        if hasattr(model, "to_global"):
+            raise ValueError("a task-parameterized model needs the frames of the new situation")
         means, covs = model.means_, model.covariances_
     else:
         means, covs = model.to_global(frames)

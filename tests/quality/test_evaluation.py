@@ -59,3 +59,23 @@ def test_bad_inputs():
         task.reference(1)
     with pytest.raises(ValueError):
         WritingTask(n_ref=1)
+
+
+def test_sample_errors_match_dense_reference():
+    from netlfd.quality import sample_errors
+
+    task = WritingTask()
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(-0.05, 0.05, (300, 2)), np.zeros(300)])
+    f = rng.uniform(0, 2, 300)
+    dist, ferr = sample_errors(task, X, f)
+    ref, ref_f = task.reference(200_001)
+    dense_d = []
+    dense_f = []
+    for x, fx in zip(X, f, strict=True):
+        dd = np.linalg.norm(ref[:, :2] - x[:2], axis=1)
+        j = np.argmin(dd)
+        dense_d.append(dd[j])
+        dense_f.append(fx - ref_f[j])
+    np.testing.assert_allclose(dist, dense_d, atol=2e-6)
+    np.testing.assert_allclose(ferr, dense_f, atol=1e-4)

@@ -10,6 +10,7 @@ paper counts (samples whose normal force exceeds the deposit threshold), measure
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from netlfd.envs.writing import WritingTask
 
@@ -26,7 +27,7 @@ def _check(name: str, a: np.ndarray, ndim: int) -> np.ndarray:
 
 
 def closest_points(
-    queries: np.ndarray, polyline: np.ndarray, connected: np.ndarray | None = None, chunk: int = 32
+    queries: np.ndarray, polyline: np.ndarray, connected: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest point of a polyline to each query point.
 
@@ -37,8 +38,6 @@ def closest_points(
         Vertices (T >= 1).
     connected : ndarray of bool, shape (T - 1,), optional
         Whether vertex ``i`` is joined to ``i + 1`` (default: all); unjoined vertices still count as points.
-    chunk : int
-        Queries processed at once (memory ``chunk x T``).
 
     Returns
     -------
@@ -64,17 +63,23 @@ def closest_points(
     dist = np.empty(len(Q))
     seg = np.empty(len(Q), dtype=np.int64)
     u_out = np.empty(len(Q))
-    for lo in range(0, len(Q), chunk):
-        q = Q[lo : lo + chunk]
-        AQ = q[:, None, :] - A[None]
-        u = np.divide(np.einsum("nsd,sd->ns", AQ, AB), L2, out=np.zeros((len(q), len(A))), where=L2 > 0)
-        u = np.clip(u, 0.0, 1.0)
-        d2 = np.einsum("nsd,nsd->ns", AQ - u[..., None] * AB, AQ - u[..., None] * AB)
-        j = np.argmin(d2, axis=1)
-        r = np.arange(len(q))
-        dist[lo : lo + chunk] = np.sqrt(d2[r, j])
-        seg[lo : lo + chunk] = j
-        u_out[lo : lo + chunk] = u[r, j]
+    # Exact pruning: if the nearest vertex is at r, the closest segment has an endpoint within
+    # r + L_max / 2 of the query (L_max: the longest segment).
+    tree = cKDTree(P)
+    r, _ = tree.query(Q)
+    half = 0.5 * float(np.sqrt(L2.max()))
+    for n, (q, cand_v) in enumerate(zip(Q, tree.query_ball_point(Q, r + half + 1e-12), strict=True)):
+        v = np.asarray(cand_v, dtype=np.int64)
+        cand = np.unique(np.concatenate([v, v[v > 0] - 1]))
+        aq = q - A[cand]
+        ab = AB[cand]
+        l2 = L2[cand]
+        u = np.clip(np.divide(np.einsum("sd,sd->s", aq, ab), l2, out=np.zeros(len(cand)), where=l2 > 0), 0, 1)
+        d2 = np.einsum("sd,sd->s", aq - u[:, None] * ab, aq - u[:, None] * ab)
+        j = int(np.argmin(d2))
+        dist[n] = np.sqrt(d2[j])
+        seg[n] = cand[j]
+        u_out[n] = u[j]
     return dist, seg, u_out
 
 
@@ -164,17 +169,25 @@ def evaluate_trajectory(
 
 
 def sample_errors(
-    task: WritingTask, positions: np.ndarray, forces: np.ndarray, n_ref: int | None = None
+    task: WritingTask, positions: np.ndarray, forces: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-sample errors: distance of each sample to the reference letter and force error there.
+    """Per-sample errors: distance of each sample to the reference letter and the force error there.
 
     Used for block-wise Oracle weights (a block covers only part of the letter, so the distance is taken
-    from the demonstration to the reference here). Returns ``(distance (T,) m, force_error (T,) N)``.
+    from the demonstration to the reference here). The closest letter point is exact for the arc
+    (:meth:`WritingTask.nearest_progress`), measured in the surface plane.
+
+    Returns
+    -------
+    distance : ndarray, shape (T,)
+        m.
+    force_error : ndarray, shape (T,)
+        ``f - F_ref`` at the closest letter point, N.
     """
     X = _check("sample_errors: positions", positions, 2)
     f = _check("sample_errors: forces", forces, 1)
-    ref, ref_f = task.reference(n_ref)
-    dist, seg, u = closest_points(X[:, :2], ref[:, :2])
-    nxt = np.minimum(seg + 1, len(ref) - 1)
-    f_at = (1 - u) * ref_f[seg] + u * ref_f[nxt]
-    return dist, f - f_at
+    if len(f) != len(X):
+        raise ValueError(f"sample_errors: {len(X)} positions but {len(f)} forces")
+    s = task.nearest_progress(X[:, :2])
+    dist = np.linalg.norm(X[:, :2] - task.path(s), axis=1)
+    return dist, f - task.force(s)

@@ -35,3 +35,39 @@ def box_between(lo, hi, cls: str = "fixture", name: str | None = None) -> str:
 def pedestal(height: float, half_xy: float = 0.06) -> str:
     """A table block from the floor up to the object base (object frame, base at z = 0)."""
     return box((0, 0, -height / 2), (half_xy, half_xy, height / 2), cls="fixture")
+
+
+def spring_pad(
+    name: str,
+    pos,
+    axis,
+    length: float,
+    radius: float,
+    preload: float,
+    stiffness: float,
+    travel: float = 0.003,
+) -> str:
+    """A spring-loaded contact (a detent or socket spring) that presses a capsule against an inserted part.
+
+    The pad is a child body on a slide joint along ``axis`` (pointing out of the opening), held at its rest
+    position by the joint limit with force ``preload`` (N) and a spring of ``stiffness`` (N/m) behind it.
+
+    Parameters
+    ----------
+    pos : array_like, shape (3,)
+        Centre of the pad capsule at rest in the parent frame, m.
+    axis : array_like, shape (3,)
+        Unit direction in which an inserted part pushes the pad away.
+    length, radius : float
+        Capsule half-length (along the axis perpendicular to ``axis`` and z) and radius, m.
+    """
+    axis = np.asarray(axis, dtype=float)
+    along = np.cross(axis, [0.0, 0.0, 1.0])
+    a, b = -length * along, length * along
+    return (
+        f'<body name="{name}" pos="{vec(pos)}">'
+        f'<joint name="{name}_slide" type="slide" axis="{vec(axis)}" range="0 {travel}" '
+        f'stiffness="{stiffness}" springref="{-preload / stiffness:.9g}" damping="10" armature="0.05"/>'
+        f'<geom class="fixture" type="capsule" fromto="{vec(a)} {vec(b)}" size="{radius}" mass="0.005"/>'
+        "</body>"
+    )

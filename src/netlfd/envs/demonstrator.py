@@ -59,10 +59,17 @@ class HumanGuide:
         self.yaw_error = np.deg2rad(rng.normal(0.0, yaw_perception_std_deg))
         self.tremor_std = tremor_std
         self.tremor_tau = tremor_tau
-        t = env.tcp_in_object()
-        self.pos = t[:3, 3].copy()
-        self.yaw = env.tool_yaw_in_object()
         self._tremor = np.zeros(3)
+        self.look()
+
+    def look(self) -> None:
+        """Take in where the object is now; the guide works in that frame until it looks again.
+
+        Between looks a person pushes in a fixed direction rather than chasing an object that gives way.
+        """
+        self.frame = self.env.object_pose().copy()
+        self.pos = self.env.tcp_in_object(self.frame)[:3, 3].copy()
+        self.yaw = self.env.tool_yaw_in_object(self.frame)
 
     @property
     def obs(self) -> Observation:
@@ -71,14 +78,14 @@ class HumanGuide:
 
     def tcp(self) -> np.ndarray:
         """Current TCP position in the object frame, m, shape (3,)."""
-        return self.env.tcp_in_object()[:3, 3]
+        return self.env.tcp_in_object(self.frame)[:3, 3]
 
     def command(self, wrench=None) -> Command:
         """The current target (with tremor) as a bottleneck-frame command."""
         dt = self.env.decision_dt
         a = np.exp(-dt / self.tremor_tau)
         self._tremor = a * self._tremor + np.sqrt(1 - a * a) * self.rng.normal(0.0, self.tremor_std, 3)
-        target = self.env.object_to_bottleneck(self.pos + self._tremor, self.yaw)
+        target = self.env.object_to_bottleneck(self.pos + self._tremor, self.yaw, self.frame)
         return target, (None if wrench is None else np.asarray(wrench, dtype=float))
 
     def move(
@@ -133,7 +140,7 @@ class HumanGuide:
     def settle_release(self, seconds: float = 0.3) -> Generator[Command, None, bool]:
         """End of a demonstration: let the target come back to the tool and hold still."""
         self.pos = self.tcp().copy()
-        self.yaw = self.env.tool_yaw_in_object()
+        self.yaw = self.env.tool_yaw_in_object(self.frame)
         return (yield from self.hold(seconds))
 
 

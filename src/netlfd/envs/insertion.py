@@ -50,6 +50,8 @@ class InsertionParams:
         Standard deviation of the coarse-stage yaw error of the bottleneck pose, deg.
     bottleneck_clearance : float
         Height of the tool tip above the first contact (top of the object's entry) at the bottleneck, m.
+    bottleneck_tool_yaw_deg : float
+        Nominal angle of the tool x axis about the object z axis at the bottleneck, deg.
     time_limit_s : float
         Time allowed for one trial of the fine phase, s.
     translational_stiffness, rotational_stiffness, nullspace_stiffness : float
@@ -65,6 +67,7 @@ class InsertionParams:
     bottleneck_pos_std: float = 0.001
     bottleneck_yaw_std_deg: float = 1.0
     bottleneck_clearance: float = 0.015
+    bottleneck_tool_yaw_deg: float = 0.0
     time_limit_s: float = 30.0
     translational_stiffness: float = 1000.0
     rotational_stiffness: float = 60.0
@@ -146,7 +149,10 @@ class InsertionEnv:
                     [np.deg2rad(rng.normal(0.0, p.bottleneck_yaw_std_deg))],
                 ]
             )
-        nominal = make_pose([0.0, 0.0, self.entry_height() + p.bottleneck_clearance], TOOL_DOWN)
+        nominal = make_pose(
+            [0.0, 0.0, self.entry_height() + p.bottleneck_clearance],
+            rot_z(np.deg2rad(p.bottleneck_tool_yaw_deg)) @ TOOL_DOWN,
+        )
         error = make_pose([err[0], err[1], 0.0], rot_z(err[2]))
         #: Bottleneck pose of the TCP in the world frame, shape (4, 4): where the fine phase starts.
         self.bottleneck_pose = self.object_base_pose @ error @ nominal
@@ -329,21 +335,26 @@ class InsertionEnv:
         )
 
     # -- helpers for tasks and demonstrators -----------------------------------------------
-    def tcp_in_object(self) -> np.ndarray:
-        """Current TCP pose in the current object frame, shape (4, 4)."""
+    def tcp_in_object(self, object_pose: np.ndarray | None = None) -> np.ndarray:
+        """TCP pose in an object frame (default: the current one), shape (4, 4)."""
         d = self.data
         tcp = make_pose(d.site_xpos[self._tcp], d.site_xmat[self._tcp].reshape(3, 3))
-        return invert_pose(self.object_pose()) @ tcp
+        frame = self.object_pose() if object_pose is None else object_pose
+        return invert_pose(frame) @ tcp
 
-    def object_to_bottleneck(self, pos_obj: np.ndarray, yaw_obj: float) -> np.ndarray:
-        """Bottleneck-frame target vector (6,) of a tool-down TCP pose given in the current object frame.
+    def object_to_bottleneck(
+        self, pos_obj: np.ndarray, yaw_obj: float, object_pose: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Bottleneck-frame target vector (6,) of a tool-down TCP pose given in an object frame.
 
-        ``yaw_obj`` is the angle of the tool x axis about the object z axis, rad.
+        ``yaw_obj`` is the angle of the tool x axis about the object z axis, rad; ``object_pose`` defaults to
+        the current pose of the object.
         """
+        frame = self.object_pose() if object_pose is None else object_pose
         t_obj = make_pose(pos_obj, rot_z(yaw_obj) @ TOOL_DOWN)
-        return pose_to_vector(self._bn_inv @ self.object_pose() @ t_obj)
+        return pose_to_vector(self._bn_inv @ frame @ t_obj)
 
-    def tool_yaw_in_object(self) -> float:
+    def tool_yaw_in_object(self, object_pose: np.ndarray | None = None) -> float:
         """Angle of the tool x axis about the object z axis, rad."""
-        r = self.tcp_in_object()[:3, :3]
+        r = self.tcp_in_object(object_pose)[:3, :3]
         return float(np.arctan2(r[1, 0], r[0, 0]))

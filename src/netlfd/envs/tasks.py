@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from netlfd.envs.gear import GearEnv, GearParams
 from netlfd.envs.insertion import InsertionEnv, InsertionParams
+from netlfd.envs.key import KeyEnv, KeyParams
+from netlfd.envs.plug import PlugEnv, PlugParams
+from netlfd.envs.screw import ScrewEnv, ScrewParams
 
-TASKS: dict[str, type[InsertionEnv]] = {"gear": GearEnv}
+TASKS: dict[str, type[InsertionEnv]] = {"plug": PlugEnv, "gear": GearEnv, "key": KeyEnv, "screw": ScrewEnv}
 
 
 def make_insertion_task(
@@ -32,4 +35,4 @@ def make_insertion_task(
     return TASKS[name](params=params, pose_seed=pose_seed)
 
 
-__all__ = ["TASKS", "GearParams", "make_insertion_task"]
+__all__ = ["TASKS", "GearParams", "KeyParams", "PlugParams", "ScrewParams", "make_insertion_task"]

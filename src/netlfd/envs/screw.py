@@ -1,0 +1,195 @@
+"""Screw fastening: a cross-slotted screw on a screw joint, turned by a cross bit with axial force.
+
+Object frame (z up, origin on the table top): a fixed block holding the screw. The screw body has a slide
+and a hinge joint about z, coupled by an equality constraint (advance = pitch x turns / 2 pi, a right-hand
+thread: turning clockwise seen from above drives it down) and dry friction on the hinge. The head's cross
+slot is narrower than the bit's rounded blades, so the bit only sits in the slot edges and cams out under
+torque unless it is pressed down. The slot's phase is random per pose. The needed advance takes two
+quarter-turn strokes; the bit is lifted and turned back in between, as a person does with a screwdriver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from netlfd.envs._mjcf import box_between, pedestal, pose_attrs
+from netlfd.envs.insertion import InsertionEnv, InsertionParams
+
+
+@dataclass
+class ScrewParams(InsertionParams):
+    """Screw task parameters (lengths in m, angles in deg, forces in N).
+
+    Attributes
+    ----------
+    pitch : float
+        Advance per revolution.
+    advance : float
+        Advance that counts as fastened.
+    thread_friction : float
+        Dry friction torque of the thread (hinge), N m.
+    head_radius, head_height : float
+        Half-width of the square head and its height above the block at the start.
+    slot_half_width : float
+        Half-width of the cross slot (smaller than the bit radius: the bit rests on the edges).
+    bit_radius, bit_half_length : float
+        Radius and half-length of each of the bit's two crossed rounded blades.
+    phase_range_deg : float
+        Half-width of the uniform slot phase relative to the bit at the bottleneck.
+    push_force : float
+        Axial force the scripted demonstrator applies while turning.
+    bottleneck_tool_yaw_deg : float
+        Nominal tool angle at the bottleneck, chosen to leave wrist range for the clockwise strokes.
+    """
+
+    pitch: float = 0.008
+    advance: float = 0.0035
+    thread_friction: float = 0.05
+    head_radius: float = 0.006
+    head_height: float = 0.004
+    slot_half_width: float = 0.0012
+    bit_radius: float = 0.0015
+    bit_half_length: float = 0.004
+    phase_range_deg: float = 45.0
+    push_force: float = 12.0
+    bottleneck_tool_yaw_deg: float = 60.0
+    time_limit_s: float = 45.0
+
+
+class ScrewEnv(InsertionEnv):
+    """Cross-slotted screw on a screw joint. Success: the screw advanced by ``advance``."""
+
+    name = "screw"
+    params_class = ScrewParams
+
+    def _draw_variation(self, rng):
+        p = self.params
+        #: Angle of the slot cross about the object z axis at the start, rad.
+        self.phase = np.deg2rad(p.bottleneck_tool_yaw_deg) + (
+            0.0 if rng is None else np.deg2rad(rng.uniform(-1, 1) * p.phase_range_deg)
+        )
+
+    def _head_base(self) -> float:
+        """Height of the head's underside above the block at the start, m."""
+        return self.params.advance + 0.001
+
+    def entry_height(self) -> float:
+        return self._head_base() + self.params.head_height
+
+    def _tool_xml(self):
+        p = self.params
+        tcp_z = 0.07 + 0.06
+        zc = tcp_z - p.bit_radius
+        r, L = p.bit_radius, p.bit_half_length
+        geoms = [
+            f'<geom class="fixture" type="cylinder" fromto="0 0 0.07 0 0 {zc:.6g}" size="0.003"/>',
+            f'<geom class="fixture" type="capsule" fromto="{-L} 0 {zc:.6g} {L} 0 {zc:.6g}" size="{r}" '
+            'friction="0.3 0.005 0.0001"/>',
+            f'<geom class="fixture" type="capsule" fromto="0 {-L} {zc:.6g} 0 {L} {zc:.6g}" size="{r}" '
+            'friction="0.3 0.005 0.0001"/>',
+        ]
+        return "\n".join(geoms), tcp_z, 0.1
+
+    def _world_xml(self):
+        p = self.params
+        base_top = self._head_base()
+        w, R, h = p.slot_half_width, p.head_radius, p.head_height
+        head = []
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                x = sorted((sx * w, sx * R))
+                y = sorted((sy * w, sy * R))
+                head.append(box_between((x[0], y[0], 0), (x[1], y[1], h)))
+        head.append(box_between((-w, -w, 0), (w, w, h * 0.5)))
+        # The shank is for looks only: the block is welded to the world, so it would collide with it.
+        head.append(
+            f'<geom type="cylinder" fromto="0 0 {-base_top - 0.01:.6g} 0 0 0" size="0.002" contype="0" '
+            'conaffinity="0"/>'
+        )
+        coef = p.pitch / (2 * np.pi)
+        c, s = np.cos(self.phase / 2), np.sin(self.phase / 2)
+        screw = (
+            f'<body name="screw" pos="0 0 {base_top:.6g}" quat="{c:.9g} 0 0 {s:.9g}">'
+            f'<joint name="screw_slide" type="slide" axis="0 0 1" range="{-p.advance - 0.0008:.6g} 0.0005"/>'
+            f'<joint name="screw_hinge" type="hinge" axis="0 0 1" frictionloss="{p.thread_friction}" '
+            'damping="0.005" armature="0.01"/>'
+            '<inertial pos="0 0 0.002" mass="0.5" diaginertia="1e-4 1e-4 1e-4"/>'
+            + "\n".join(head).replace('class="fixture"', 'class="fixture" friction="0.3 0.005 0.0001"')
+            + "</body>"
+        )
+        block = box_between((-0.02, -0.02, -0.004), (0.02, 0.02, 0.0))
+        world = (
+            f'<body name="object" {pose_attrs(self.object_base_pose)}>{pedestal(p.table_height)}'
+            f"{block}{screw}</body>"
+        )
+        extra = (
+            '<equality><joint joint1="screw_slide" joint2="screw_hinge" '
+            f'polycoef="0 {coef:.9g} 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001"/></equality>'
+        )
+        return world, extra
+
+    def screw_turn(self) -> float:
+        """Angle the screw has turned, rad (negative = clockwise from above = fastening)."""
+        return float(self.data.qpos[self.model.joint("screw_hinge").qposadr[0]])
+
+    def screw_advance(self) -> float:
+        """How far the screw has gone in, m."""
+        return -float(self.data.qpos[self.model.joint("screw_slide").qposadr[0]])
+
+    def success(self) -> bool:
+        return self.screw_advance() >= self.params.advance
+
+    def slot_yaw(self) -> float:
+        """Current angle of the slot cross about the object z axis, rad."""
+        return self.phase + self.screw_turn()
+
+    def demo_script(self, guide):
+        """Human strategy: seat the bit in the cross, press and turn a quarter, lift, turn back, repeat."""
+        p = self.params
+        g = guide
+        quarter = np.pi / 2
+        home = g.yaw
+        for _ in range(6):
+            if self.success():
+                break
+            # Seat: aim at the slot direction nearest to a start a little anticlockwise of the bottleneck
+            # angle (the cross repeats every quarter turn), which leaves wrist range for the stroke.
+            top = self.entry_height() - self.screw_advance()
+            cands = self.slot_yaw() + quarter * np.arange(-4, 5)
+            aim = cands[np.argmin(np.abs(cands - (home + np.deg2rad(30))))] + g.yaw_error
+            xy = g.perception_error
+            yield from g.move((xy[0], xy[1], top + 0.003), aim, speed=0.02)
+            yield from g.move((xy[0], xy[1], top - 0.002), speed=0.01, until=lambda: g.lagging(2, 0.0015))
+            engaged = lambda t=top: g.tcp()[2] < t - 0.0003  # noqa: E731
+            k = 0
+            while not engaged() and k < 400:
+                # Feel for the slot: turn the bit back and forth and circle, a little wider each time.
+                k += 1
+                amp = np.deg2rad(min(3.0 + 0.05 * k, 12.0))
+                g.yaw = aim + amp * np.sin(2 * np.pi * k / 60.0)
+                r = min(0.0000025 * k, 0.001)
+                g.pos[:2] = xy + r * np.array([np.cos(2 * np.pi * k / 90.0), np.sin(2 * np.pi * k / 90.0)])
+                g.pos[2] = g.tcp()[2] - 0.0015
+                yield g.command()
+            if not engaged():
+                g.pos[2] = g.tcp()[2] + 0.003
+                yield from g.move(g.pos, speed=0.02)
+                continue
+            yield from g.pause()
+            # Stroke: press and turn clockwise (negative yaw about the object z axis).
+            push = np.array([0.0, 0.0, p.push_force])
+            start = self.screw_turn()
+            stroke = lambda s=start: self.screw_turn() <= s - quarter or self.success()  # noqa: E731
+            g.pos[2] = g.tcp()[2] - 0.002
+            yield from g.move(
+                g.pos, g.yaw - quarter - np.deg2rad(10), ang_speed=np.deg2rad(45), wrench=push, until=stroke
+            )
+            if self.success():
+                break
+            # Lift off and turn back for the next stroke.
+            g.pos[2] = g.tcp()[2] + 0.006
+            yield from g.move(g.pos, speed=0.02)
+        yield from g.hold(0.2)
+        yield from g.settle_release()

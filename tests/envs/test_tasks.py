@@ -1,0 +1,109 @@
+"""Each insertion task: the scripted demonstrator succeeds, doing nothing fails, the API keeps its
+contract."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from netlfd.envs import TASKS, demonstrate, make_insertion_task
+from netlfd.envs.demonstrator import HumanGuide, run_script
+
+NAMES = ["plug", "gear", "key", "screw"]
+
+
+def test_all_four_tasks_registered():
+    assert sorted(TASKS) == sorted(NAMES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_demonstration_succeeds_and_is_recorded_in_the_bottleneck_frame(name):
+    demo = demonstrate(name, n_demos=1, seed=0)[0]
+    assert demo.ndim == 2 and demo.shape[1] == 9 and np.all(np.isfinite(demo))
+    # Starts at the bottleneck pose, at rest, without contact.
+    np.testing.assert_allclose(demo[0, :6], 0.0, atol=1e-6)
+    assert np.abs(demo[0, 6:]).max() < 0.2
+    # The tool went into the object (bottleneck z points into it) and felt contact on the way.
+    assert demo[:, 2].max() > 0.01
+    assert np.abs(demo[:, 6:]).max() > 2.0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_scripted_demonstrator_succeeds_at_evaluation_poses(name):
+    for pose in (0, 7):
+        env = make_insertion_task(name, pose_seed=pose)
+        env.reset()
+        run_script(env, env.demo_script(HumanGuide(env, np.random.default_rng(pose))))
+        assert env.success(), f"{name} pose {pose}"
+        assert env.time < env.time_limit_s
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_doing_nothing_fails(name):
+    env = make_insertion_task(name, pose_seed=3)
+    env.reset()
+    for _ in range(300):
+        obs = env.step(np.zeros(6))
+    assert not env.success()
+    np.testing.assert_allclose(obs.d[:3], 0.0, atol=2e-4)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_replaying_the_bottleneck_pose_moved_straight_down_without_care_fails(name):
+    # A blind straight push to the demonstrated depth without alignment, search or turning does not succeed.
+    demo = demonstrate(name, n_demos=1, seed=1)[0]
+    env = make_insertion_task(name, pose_seed=5)
+    env.reset()
+    depth = demo[:, 2].max()
+    for k in range(300):
+        env.step(np.array([0.0, 0.0, min(depth, 0.0002 * k), 0.0, 0.0, 0.0]))
+    if name == "gear":
+        # The straight push only works when the splines happen to line up (phase near 0).
+        assert env.success() == (abs(env.phase) < np.deg2rad(2.0))
+    else:
+        assert not env.success()
+
+
+def test_pose_seed_moves_the_object_and_is_reproducible():
+    a = make_insertion_task("gear", pose_seed=1)
+    b = make_insertion_task("gear", pose_seed=1)
+    c = make_insertion_task("gear", pose_seed=2)
+    np.testing.assert_array_equal(a.bottleneck_pose, b.bottleneck_pose)
+    assert a.phase == b.phase
+    assert np.linalg.norm(a.object_base_pose[:3, 3] - c.object_base_pose[:3, 3]) > 1e-4
+    nominal = make_insertion_task("gear")
+    assert nominal.phase == 0.0
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(ValueError, match="unknown insertion task"):
+        make_insertion_task("peg")
+    from netlfd.envs import GearParams
+    from netlfd.envs.tasks import PlugParams
+
+    with pytest.raises(ValueError, match="GearParams"):
+        make_insertion_task("gear", params=PlugParams())
+    env = make_insertion_task("gear", params=GearParams(time_limit_s=5.0))
+    assert env.time_limit_s == 5.0
+    env.reset()
+    with pytest.raises(ValueError, match="target"):
+        env.step(np.zeros(5))
+    with pytest.raises(ValueError, match="target"):
+        env.step(np.full(6, np.nan))
+    with pytest.raises(ValueError, match="wrench"):
+        env.step(np.zeros(6), wrench=np.zeros(4))
+
+
+def test_commanded_wrench_presses_with_that_force():
+    # Seated gear pressed down with 15 N more than the spring: the sensor sees the extra force.
+    env = make_insertion_task("gear")
+    env.reset()
+    target = np.zeros(6)
+    for k in range(200):
+        target[2] = min(0.043, 0.0003 * k)
+        obs = env.step(target)
+    assert env.success()
+    base = obs.d[8]
+    for _ in range(100):
+        obs = env.step(target, wrench=np.array([0.0, 0.0, 15.0]))
+    assert obs.d[8] - base == pytest.approx(-15.0, abs=0.3)

@@ -1,0 +1,77 @@
+"""Teleoperation simulator: simulated seconds per wall second, and packet rates against the DBP.
+
+* Full loop: ``simulate`` end to end (noise, schedule, jitted 1 kHz kernel, Recording) against the same
+  kernel executed as plain Python/numpy (a fresh interpreter with ``NUMBA_DISABLE_JIT=1``), both reported
+  as wall seconds per simulated second on one core. The real-time factor is ``1 / ours``.
+* Packets per second in each direction for several deadband parameters, against the rate without a
+  deadband (DBP 0, no floors) measured in the same run; the ratio is the reduction factor.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from netlfd.teleop import DeadbandConfig, simulate
+
+from benchmarks._timing import best_time, report
+
+_PLAIN_PYTHON = """
+import sys, time
+import numpy as np
+from netlfd.teleop import _loop
+from netlfd.teleop.session import build_inputs
+delay, n = float(sys.argv[1]), int(sys.argv[2])
+args, _ = build_inputs(participant=0, delay=delay, seed=0)
+best = float("inf")
+for _ in range(2):
+    start = time.perf_counter()
+    _loop.run_session(*args[:-1], np.zeros((n, _loop.N_COLS)))
+    best = min(best, time.perf_counter() - start)
+print(best / (n * 1e-3))
+"""
+
+
+def _python_seconds_per_sim_second(delay: float, n_ticks: int = 1000) -> float:
+    """The same kernel as plain Python: a fresh interpreter with numba's JIT disabled."""
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run(
+        [sys.executable, "-c", _PLAIN_PYTHON, str(delay), str(n_ticks)],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    simulate(participant=0, delay=0.1, seed=0)  # compile / load the cache outside the timing
+    for delay in (0.0, 0.3):
+        rec = simulate(participant=0, delay=delay, seed=0)
+        ours = best_time(lambda d=delay: simulate(participant=0, delay=d, seed=0), repeat=5) / rec.duration
+        ref = _python_seconds_per_sim_second(delay)
+        report(f"teleop full loop d={delay:g} s (wall s per simulated s; 1/ours = x real time)", ours, ref)
+    seeds = range(3)
+
+    def rates(db: DeadbandConfig) -> dict[str, float]:
+        r = [simulate(participant=0, delay=0.1, deadband=db, seed=s).packet_rates() for s in seeds]
+        return {k: float(np.mean([x[k] for x in r])) for k in ("l2r", "r2l")}
+
+    full = rates(DeadbandConfig(dbp=0.0, floors=False))
+    for dbp in (0.05, 0.10, 0.15, 0.20, 0.30):
+        got = rates(DeadbandConfig(dbp=dbp))
+        for direction in ("l2r", "r2l"):
+            report(
+                f"teleop packets {direction.upper()} DBP={dbp:.2f} (reference: no deadband)",
+                got[direction],
+                full[direction],
+                unit="pkt/s",
+            )
+
+
+if __name__ == "__main__":
+    main()

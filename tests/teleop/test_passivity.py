@@ -6,6 +6,7 @@ import pytest
 from netlfd.teleop import (
     Channel,
     DeadbandConfig,
+    DeviceParams,
     PassivityConfig,
     SinusoidalDelay,
     block_dissipation_ratio,
@@ -32,6 +33,14 @@ CASES = [
     ("loss", Channel(0.2, loss_l2r=0.2, loss_r2l=0.2, interruptions=((3.0, 3.5),)), {}, True),
     ("vector", 0.2, {"passivity": PassivityConfig(per_axis=False)}, False),
     ("tdpa", 0.1, {"passivity": PassivityConfig(mode="tdpa")}, True),
+    ("energy-trigger", 0.3, {"deadband": DeadbandConfig(energy_threshold=1e-3)}, True),
+    (
+        "window-velocity-substeps",
+        0.2,
+        {"device": DeviceParams(velocity="window", substeps=10), "visual_delay": False},
+        True,
+    ),
+    ("damping-cap", 0.4, {"passivity": PassivityConfig(damping_max=50.0)}, True),
 ]
 
 
@@ -55,8 +64,9 @@ def test_energy_invariant_every_tick(name, delay, kw, per_axis):
     margin = e1 + e3 + s["pending_pc1"][:, :nch] + s["pending_pc2"][:, :nch] - e2o - e4o
     scale = 1e-9 * (1.0 + e1 + e3)
     assert np.all(margin >= -scale), f"{name}: min margin {margin.min()}"
-    # pending excess is tiny (power at |v| <= v_eps is at most 3.3 N x 1 mm/s)
-    assert s["pending_pc1"].max() < 1e-4 and s["pending_pc2"].max() < 1e-4
+    # without a damping cap the pending excess is tiny (power at |v| <= v_eps is <= 3.3 N x 1 mm/s)
+    if "passivity" not in kw or kw["passivity"].damping_max == np.inf:
+        assert s["pending_pc1"].max() < 1e-4 and s["pending_pc2"].max() < 1e-4
     # grants never decrease and the leader's copy is never ahead of the follower's
     assert np.all(np.diff(s["g"], axis=0) >= -1e-15)
     assert np.all(s["g_hat"] <= s["g"] + 1e-12)

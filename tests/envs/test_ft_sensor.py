@@ -15,9 +15,9 @@ def test_sensor_reads_applied_force_in_world_and_bottleneck_axes():
     env.data.xfrc_applied[tool, :3] = applied
     for _ in range(150):
         obs = env.step(np.zeros(6))
-    np.testing.assert_allclose(obs.force_world, applied, atol=0.05)
+    np.testing.assert_allclose(obs.force_world, applied, atol=0.1)
     rot_bn = env.bottleneck_pose[:3, :3]
-    np.testing.assert_allclose(obs.d[6:], rot_bn.T @ applied, atol=0.05)
+    np.testing.assert_allclose(obs.d[6:], rot_bn.T @ applied, atol=0.1)
     # The arm gives way against the force like a spring: upward force moves the tool up (-z_bottleneck).
     assert obs.d[2] < -1e-3
 
@@ -28,4 +28,4 @@ def test_sensor_reads_zero_at_rest_in_other_orientations():
     target = np.array([0.0, 0.0, -0.02, np.deg2rad(15), np.deg2rad(-10), np.deg2rad(30)])
     for _ in range(200):
         obs = env.step(target)
-    np.testing.assert_allclose(obs.d[6:], 0.0, atol=0.05)
+    np.testing.assert_allclose(obs.d[6:], 0.0, atol=0.1)

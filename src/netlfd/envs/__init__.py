@@ -1,32 +1,45 @@
 """netlfd.envs: simulated worlds.
 
-Insertion tasks (MuJoCo, the project's own Panda MJCF, a wrist force/torque sensor and the 1 kHz Cartesian
-impedance controller of :mod:`netlfd.control.impedance`):
+Insertion tasks of oHMM-PA (MuJoCo; the project's own Panda MJCF from published kinematic and inertial
+parameters with capsule collisions; a wrist force/torque sensor; the 1 kHz Cartesian impedance controller of
+:mod:`netlfd.control.impedance` with the paper's nonlinear translational stiffness). Tasks, each with one
+parameter dataclass extending :class:`InsertionParams`:
+
+- ``"plug"`` (:class:`PlugParams`): two pins into a movable socket with spring contacts (~15-20 N to push).
+- ``"gear"`` (:class:`GearParams`): a gear onto a splined shaft; random spline phase, turn to align; fixed.
+- ``"key"`` (:class:`KeyParams`): a key into a slot at a random angle (align, push in), then a 90 deg turn of
+  the core (counter-clockwise seen from above); movable lock.
+- ``"screw"`` (:class:`ScrewParams`): a cross-slotted screw on a coupled screw joint; press and turn clockwise
+  (two quarter-turn strokes); fixed.
 
 ``make_insertion_task(name, pose_seed=None, params=None) -> InsertionEnv``
-    ``name`` in ``"plug" | "gear" | "key" | "screw"``; ``pose_seed`` draws the object pose (position and yaw
-    on the table), the task's variation (gear phase, ...) and the coarse-stage bottleneck error; ``None`` is
-    the nominal pose. ``params`` is the task's dataclass (:class:`GearParams`, ...), defaults otherwise.
+    ``pose_seed`` draws the object pose (position and yaw on the table), the task's variation (phase, slot
+    angle) and the coarse-stage bottleneck error; ``None`` is the nominal pose without errors. Evaluation
+    poses are seeds 0-19; :func:`demonstrate` uses seeds from 10000 on.
 ``InsertionEnv``
-    ``reset() -> Observation``; ``step(target, wrench=None) -> Observation`` with ``target`` the TCP pose
-    (x, y, z, r_x, r_y, r_z) in the bottleneck frame (m, rad, extrinsic xyz Euler angles; a (9,) state mean is
-    accepted, its force part ignored) and ``wrench`` (force N [, torque N m]) in bottleneck axes; one step
-    is one decision period of 10 ms = 10 control ticks. ``success()`` from the object state, ``time_limit_s``,
-    ``timed_out()``, ``time``, ``decision_dt``, ``bottleneck_pose`` (4x4 world pose of the TCP at reset; the
-    bottleneck frame, tool z axis pointing into the object).
+    ``reset() -> Observation`` (arm at rest at the bottleneck pose, sensor tared); ``step(target, wrench=None)
+    -> Observation`` with ``target`` the TCP pose (x, y, z, r_x, r_y, r_z) in the bottleneck frame (m; rad,
+    extrinsic xyz Euler angles; a (9,) state mean is accepted, its force part ignored) and ``wrench``
+    (force N [, torque N m], shape (3,) or (6,)) in bottleneck axes, added to the impedance force; one step
+    is one decision period, 10 ms = 10 control ticks. ``success()`` judged from the object state;
+    ``time_limit_s``, ``timed_out()``, ``time``, ``decision_dt``; ``bottleneck_pose`` (4x4 world pose of the
+    TCP at reset = the bottleneck frame; its z axis is the tool axis, pointing down into the object, so
+    pushing in is +z and the contact force of a blocked push is -z).
 ``Observation``
-    ``d`` (9,) = (x, y, z, r_x, r_y, r_z, F_x, F_y, F_z) in the bottleneck frame, F = force of the
-    environment on the tool from the gravity-compensated wrist sensor (mean over the decision period);
-    ``time``, ``q``, ``dq``,
-    ``tcp_pose`` (4x4 world), ``tcp_velocity`` (6,) in bottleneck axes, ``force_world``.
+    ``d`` (9,) = (x, y, z, r_x, r_y, r_z, F_x, F_y, F_z) in the bottleneck frame, F = force of the environment
+    on the tool from the tared, gravity-compensated wrist sensor (mean over the decision period); ``time``,
+    ``q``, ``dq``, ``tcp_pose`` (4x4 world), ``tcp_velocity`` (6,) in bottleneck axes, ``force_world``.
 ``demonstrate(task_name, n_demos=5, seed=0, params=None) -> list of (T_m, 9) arrays``
-    Scripted kinesthetic demonstrations at 100 Hz from the bottleneck pose (human-like speed, misalignment,
-    tremor and search when blocked), each ending with the task done.
+    Scripted kinesthetic demonstrations at 100 Hz from the bottleneck pose (per-demonstration speed, small
+    perception errors, tremor, pauses, search motions when blocked), each ending with the task done.
 """
 
-from netlfd.envs.demonstrator import HumanGuide, demonstrate
+from netlfd.envs.demonstrator import HumanGuide, demonstrate, run_script
 from netlfd.envs.gear import GearEnv, GearParams
 from netlfd.envs.insertion import InsertionEnv, InsertionParams, Observation
+from netlfd.envs.key import KeyEnv, KeyParams
+from netlfd.envs.plug import PlugEnv, PlugParams
+from netlfd.envs.screw import ScrewEnv, ScrewParams
 from netlfd.envs.tasks import TASKS, make_insertion_task
 
 __all__ = [
@@ -36,7 +49,14 @@ __all__ = [
     "HumanGuide",
     "InsertionEnv",
     "InsertionParams",
+    "KeyEnv",
+    "KeyParams",
     "Observation",
+    "PlugEnv",
+    "PlugParams",
+    "ScrewEnv",
+    "ScrewParams",
     "demonstrate",
     "make_insertion_task",
+    "run_script",
 ]

@@ -58,6 +58,9 @@ class InsertionParams:
         Impedance controller gains (N/m above 10 mm, N m/rad, N m/rad).
     control_ticks : int
         Control ticks (1 ms each) per decision step.
+    ft_bias_std, ft_noise_std : float
+        Standard deviation of the wrist sensor's constant force offset (drawn per world, removed by taring at
+        ``reset``) and of its white noise per 1 kHz reading, N.
     """
 
     object_xy: tuple[float, float] = (0.5, 0.0)
@@ -73,6 +76,8 @@ class InsertionParams:
     rotational_stiffness: float = 60.0
     nullspace_stiffness: float = 10.0
     control_ticks: int = 10
+    ft_bias_std: float = 0.5
+    ft_noise_std: float = 0.05
 
 
 @dataclass
@@ -140,6 +145,11 @@ class InsertionEnv:
         #: Pose of the object base frame in the world (z up), shape (4, 4).
         self.object_base_pose = make_pose(pos, rot_z(dyaw))
         self._draw_variation(rng)
+        # The nominal world has no sensor offset but (reproducible) sensor noise.
+        self._sensor_rng = np.random.default_rng([0 if pose_seed is None else pose_seed + 1, 1])
+        bias_std = 0.0 if pose_seed is None else p.ft_bias_std
+        self._ft_bias = self._sensor_rng.normal(0.0, bias_std, 3)
+        self._ft_tare = np.zeros(3)
         if rng is None:
             err = np.zeros(3)
         else:
@@ -176,8 +186,7 @@ class InsertionEnv:
         self._hand = self.model.body("hand").id
         self._force_adr = self.model.sensor("ft_force").adr[0]
         nv = self.model.nv
-        self._jacp = np.zeros((3, nv))
-        self._jacr = np.zeros((3, nv))
+        self._jac = np.zeros((6, nv))
         self._mass = np.zeros((nv, nv))
         self._q_bottleneck = None
         self.last_observation: Observation | None = None
@@ -247,6 +256,8 @@ class InsertionEnv:
         self.data.ctrl[:7] = self.data.qfrc_bias[:7]
         mujoco.mj_forward(self.model, self.data)
         self._bn_inv = invert_pose(self.bottleneck_pose)
+        # Tare the sensor at rest, as one does before a recording: this removes its offset.
+        self._ft_tare = self._sensor_tare()
         self.last_observation = self._observe(self._contact_force())
         return self.last_observation
 
@@ -282,47 +293,72 @@ class InsertionEnv:
                 raise ValueError(f"wrench must be a finite (3,) or (6,) vector, got {wrench!r}")
             w_world = np.concatenate([rot_bn @ w[:3], rot_bn @ w[3:]])
         self.controller.set_target(world[:3, 3], world[:3, :3], w_world)
-        force = np.zeros(3)
+        reading = np.zeros(3)
         for _ in range(self.params.control_ticks):
             self._tick()
-            force += self._contact_force()
-        self.last_observation = self._observe(force / self.params.control_ticks)
+            reading += self.data.sensordata[self._force_adr : self._force_adr + 3]
+        force = self._contact_force(reading / self.params.control_ticks, self.params.control_ticks)
+        self.last_observation = self._observe(force)
         return self.last_observation
 
     def _tick(self) -> None:
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._tcp)
+        mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp)
         mujoco.mj_fullM(m, d, self._mass)
         state = ArmState(
             q=d.qpos[:7],
             dq=d.qvel[:7],
             pos=d.site_xpos[self._tcp],
             rot=d.site_xmat[self._tcp].reshape(3, 3),
-            jac=np.vstack([self._jacp[:, :7], self._jacr[:, :7]]),
+            jac=self._jac[:, :7],
             bias=d.qfrc_bias[:7],
             inertia=self._mass[:7, :7],
         )
         d.ctrl[:7] = self.controller.step(state)
         mujoco.mj_step2(m, d)
 
-    def _contact_force(self) -> np.ndarray:
-        """Force of the environment on the tool, world axes, N: the wrist sensor minus the payload weight."""
-        d = self.data
-        f_site = d.sensordata[self._force_adr : self._force_adr + 3]
-        rot = d.site_xmat[self._ft].reshape(3, 3)
+    def _payload_weight_in_site(self) -> np.ndarray:
+        """What the sensor reads from the payload's weight alone at rest, site axes, N."""
+        rot = self.data.site_xmat[self._ft].reshape(3, 3)
         payload = self.model.body_subtreemass[self._hand]
-        return payload * GRAVITY * np.array([0.0, 0.0, 1.0]) - rot @ f_site
+        return rot.T @ np.array([0.0, 0.0, payload * GRAVITY])
+
+    def _sensor_reading(self, raw: np.ndarray, n_average: int = 1, noise: bool = True) -> np.ndarray:
+        """Wrist force reading in site axes, N: the true ``raw`` value (mean of ``n_average`` 1 kHz samples)
+        plus the sensor offset and the white noise of that mean."""
+        f = raw + self._ft_bias
+        if noise and self.params.ft_noise_std > 0:
+            f = f + self._sensor_rng.normal(0.0, self.params.ft_noise_std / np.sqrt(n_average), 3)
+        return f
+
+    def _sensor_tare(self) -> np.ndarray:
+        """Offset of the reading at rest without contact, site axes, N (what taring measures)."""
+        raw = self.data.sensordata[self._force_adr : self._force_adr + 3]
+        return self._sensor_reading(raw, noise=False) - self._payload_weight_in_site()
+
+    def _contact_force(self, raw: np.ndarray | None = None, n_average: int = 1) -> np.ndarray:
+        """Force of the environment on the tool, world axes, N.
+
+        The wrist reading minus the tare taken at reset (bias compensation) minus the payload weight from its
+        known mass (gravity compensation), both in the sensor frame, rotated to the world. ``raw`` is the true
+        sensor value (default: the current one). The payload's inertial forces are not removed, as on a real
+        sensor without an accelerometer.
+        """
+        if raw is None:
+            raw = self.data.sensordata[self._force_adr : self._force_adr + 3]
+        rot = self.data.site_xmat[self._ft].reshape(3, 3)
+        f = self._sensor_reading(raw, n_average) - self._ft_tare - self._payload_weight_in_site()
+        return -(rot @ f)
 
     def _observe(self, force_world: np.ndarray) -> Observation:
         d = self.data
         tcp = make_pose(d.site_xpos[self._tcp].copy(), d.site_xmat[self._tcp].reshape(3, 3).copy())
         rel = self._bn_inv @ tcp
         rot_bn_t = self._bn_inv[:3, :3]
-        mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self._tcp)
-        vel = np.concatenate(
-            [rot_bn_t @ (self._jacp[:, :7] @ d.qvel[:7]), rot_bn_t @ (self._jacr[:, :7] @ d.qvel[:7])]
-        )
+        mujoco.mj_jacSite(self.model, d, self._jac[:3], self._jac[3:], self._tcp)
+        twist = self._jac[:, :7] @ d.qvel[:7]
+        vel = np.concatenate([rot_bn_t @ twist[:3], rot_bn_t @ twist[3:]])
         dvec = np.concatenate([pose_to_vector(rel), rot_bn_t @ force_world])
         return Observation(
             d=dvec,

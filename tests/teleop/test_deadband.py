@@ -74,3 +74,13 @@ def test_packet_rate_falls_as_dbp_rises():
         passivity=PassivityConfig(mode="off"),
     ).packet_rates()
     assert full["l2r"] > 900 and full["r2l"] > 900
+
+
+def test_velocity_only_l2r_deadband_sends_fewer_packets():
+    both = simulate(participant=0, delay=0.1, seed=0).packet_rates()["l2r"]
+    vel = simulate(
+        participant=0, delay=0.1, seed=0, deadband=DeadbandConfig(l2r_signals="velocity")
+    ).packet_rates()["l2r"]
+    assert vel <= both
+    with pytest.raises(ValueError):
+        DeadbandConfig(l2r_signals="force")

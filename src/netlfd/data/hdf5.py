@@ -5,7 +5,7 @@ Schema, version 1::
     /                                   attrs: format = "netlfd.recordings", schema_version = 1,
                                                netlfd_version, n_recordings
     /recordings/<i>                     one group per recording, i = 000000, 000001, ... (file order)
-        attrs: label (str), dt (s, float64), n_ticks (int), meta (JSON text)
+        attrs: label (str), dt (s, float64), rate_hz (1 / dt, Hz), n_ticks (int), meta (JSON text)
     /recordings/<i>/signals/<name>      one dataset per signal, shape (T,) or (T, 3),
         attrs: unit, description        dtype float64 (int64 for arrival ticks, bool for flags)
 
@@ -73,6 +73,7 @@ def save_recordings(path: str | Path, recordings: Sequence[Recording], compressi
             g = root.create_group(f"{i:06d}")
             g.attrs["label"] = rec.label
             g.attrs["dt"] = float(rec.dt)
+            g.attrs["rate_hz"] = 1.0 / float(rec.dt)
             g.attrs["n_ticks"] = rec.n_ticks
             g.attrs["meta"] = json.dumps(rec.meta, sort_keys=True)
             sg = g.create_group("signals")

@@ -81,6 +81,7 @@ PARAMS = (
     "b_ff",
     "visual_delay",  # 1: the VE video suffers the R2L delay, 0: local screen
     "hold_end",  # s after lift-off start at which the demonstration ends
+    "db_position",  # 1: the L2R deadband also triggers on position (OR with velocity), 0: velocity only
 )
 P = {name: i for i, name in enumerate(PARAMS)}
 N_PARAMS = len(PARAMS)
@@ -89,7 +90,8 @@ _DBP, _FLOORS, _XFL, _VFL, _FFL, _DETH, _PCMODE, _GAMMA, _VEPS, _PERAXIS, _DMAX 
 _ZS, _KENV, _BENV, _MU, _VS, _FSAT, _FDEP = range(22, 29)
 _TAUV, _TAUH, _TAUP, _TN, _MH, _KH, _BH, _KHZ, _BHZ, _KC0, _LAMC, _KZ0, _PHIM, _WH = range(29, 43)
 _SSDN, _SSIN, _SW, _S0F, _S0X, _TNOM, _E0, _F0, _VAPP, _FCON, _TLIFT, _BFF, _VISD, _HOLD = range(43, 57)
-assert N_PARAMS == 57
+_DBPOS = 57
+assert N_PARAMS == 58
 
 # --- per-tick log -------------------------------------------------------------------------------------------
 # (name, width, unit, description)
@@ -368,6 +370,7 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
     s_sdn, s_sin, s_w, s_0f, s_0x = par[_SSDN], par[_SSIN], par[_SW], par[_S0F], par[_S0X]
     t_nom, e_0, f_0, v_app, f_con = par[_TNOM], par[_E0], par[_F0], par[_VAPP], par[_FCON]
     tau_lift, b_ff, visd, hold_end = par[_TLIFT], par[_BFF], par[_VISD] > 0.5, par[_HOLD]
+    db_pos = par[_DBPOS] > 0.5
     n_h = int(round(tau_h / dt))
     m_l = mdev + m_h
 
@@ -550,7 +553,7 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
         e1_sum = e1[0] + e1[1] + e1[2]
         send = k == 0
         if not send:
-            send = db_trigger(xlm, xtx, dbp, floors, xfl)
+            send = db_pos and db_trigger(xlm, xtx, dbp, floors, xfl)
             send = db_trigger(vle, vtx, dbp, floors, vfl) or send
             send = send or (e1_sum - e1_sent > deth)
         if send:

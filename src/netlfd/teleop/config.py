@@ -122,6 +122,9 @@ class DeadbandConfig(_Params):
     energy_threshold : float
         [P] energy trigger: also send when the unsent increase of E1 (L2R) or of the grant G (R2L), summed
         over axes, exceeds this many J. ``inf`` (default) disables it.
+    l2r_signals : {"position_velocity", "velocity"}
+        Signals whose deadbands trigger an L2R packet (OR-ed); a packet always carries both (open point 5
+        of the specification).
     """
 
     dbp: float = 0.15
@@ -130,8 +133,14 @@ class DeadbandConfig(_Params):
     v_floor: float = 2e-3
     f_floor: float = 0.02
     energy_threshold: float = math.inf
+    l2r_signals: str = "position_velocity"
 
     def __post_init__(self) -> None:
+        if self.l2r_signals not in ("position_velocity", "velocity"):
+            raise ValueError(
+                "DeadbandConfig.l2r_signals must be 'position_velocity' or 'velocity', "
+                f"got {self.l2r_signals!r}"
+            )
         if not (0.0 <= self.dbp < 1.0):
             raise ValueError(f"DeadbandConfig.dbp must lie in [0, 1), got {self.dbp}")
         if min(self.x_floor, self.v_floor, self.f_floor) < 0 or not self.energy_threshold > 0:

@@ -124,6 +124,7 @@ def build_inputs(
         "b_ff": b_ff,
         "visual_delay": float(visual_delay),
         "hold_end": hold_end,
+        "db_position": float(deadband.l2r_signals == "position_velocity"),
     }
     pdict = participant.to_dict()
     for name in _loop.PARAMS:

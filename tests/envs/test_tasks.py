@@ -107,3 +107,31 @@ def test_commanded_wrench_presses_with_that_force():
     for _ in range(100):
         obs = env.step(target, wrench=np.array([0.0, 0.0, 15.0]))
     assert obs.d[8] - base == pytest.approx(-15.0, abs=0.3)
+
+
+def test_demonstrations_vary_like_a_person():
+    demos = demonstrate("gear", n_demos=3, seed=2)
+    lengths = [len(d) for d in demos]
+    assert len(set(lengths)) == 3
+    # Different spline phases: the demonstrations end at different tool angles.
+    assert np.std([d[-1, 5] for d in demos]) > np.deg2rad(2.0)
+    # The same demonstrator seed gives the same demonstrations.
+    again = demonstrate("gear", n_demos=1, seed=2)[0]
+    np.testing.assert_array_equal(again, demos[0])
+
+
+@pytest.mark.parametrize("name", ["plug", "key"])
+def test_only_the_tool_touches_the_object(name):
+    env = make_insertion_task(name, pose_seed=4)
+    env.reset()
+    m = env.model
+    arm = {m.body(b).id for b in ["link1", "link2", "link3", "link4", "link5", "link6", "link7"]}
+    tool = m.body("tool").id
+    touched = False
+    for target, wrench in env.demo_script(HumanGuide(env, np.random.default_rng(0))):
+        env.step(target, wrench)
+        for c in env.data.contact[: env.data.ncon]:
+            bodies = {m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]}
+            assert not bodies & arm
+            touched |= tool in bodies
+    assert touched and env.success()

@@ -102,7 +102,7 @@ _LINKS = [
 
 
 def _vec(v) -> str:
-    return " ".join(f"{float(x):.9g}" for x in v)
+    return " ".join(f"{float(x):.15g}" for x in v)
 
 
 def panda_bodies_xml(tool_xml: str, tcp_z: float) -> str:
@@ -135,7 +135,7 @@ def panda_bodies_xml(tool_xml: str, tcp_z: float) -> str:
         for a, b, r in capsules:
             out.append(f'<geom type="capsule" fromto="{_vec(a)} {_vec(b)}" size="{r}"/>')
     out += [
-        '<body name="hand" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834">',
+        f'<body name="hand" pos="0 0 0.107" quat="{np.cos(np.pi / 8):.15g} 0 0 {-np.sin(np.pi / 8):.15g}">',
         f'<inertial pos="-0.01 0 0.03" mass="{HAND_MASS}" diaginertia="0.001 0.0025 0.0017"/>',
         '<geom type="capsule" fromto="0 -0.076 0.004 0 0.081 0.004" size="0.032"/>',
         '<geom type="capsule" fromto="0 -0.076 0.043 0 0.081 0.043" size="0.032"/>',

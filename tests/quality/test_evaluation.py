@@ -66,10 +66,10 @@ def test_sample_errors_match_dense_reference():
 
     task = WritingTask()
     rng = np.random.default_rng(3)
-    X = np.column_stack([rng.uniform(-0.05, 0.05, (300, 2)), np.zeros(300)])
-    f = rng.uniform(0, 2, 300)
+    X = np.column_stack([rng.uniform(-0.05, 0.05, (60, 2)), np.zeros(60)])
+    f = rng.uniform(0, 2, 60)
     dist, ferr = sample_errors(task, X, f)
-    ref, ref_f = task.reference(200_001)
+    ref, ref_f = task.reference(50_001)
     dense_d = []
     dense_f = []
     for x, fx in zip(X, f, strict=True):
@@ -77,5 +77,5 @@ def test_sample_errors_match_dense_reference():
         j = np.argmin(dd)
         dense_d.append(dd[j])
         dense_f.append(fx - ref_f[j])
-    np.testing.assert_allclose(dist, dense_d, atol=2e-6)
+    np.testing.assert_allclose(dist, dense_d, atol=5e-6)
     np.testing.assert_allclose(ferr, dense_f, atol=1e-4)

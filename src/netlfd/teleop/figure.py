@@ -24,18 +24,22 @@ def plot_recording(rec: Recording, path: str | Path, dpi: int = 110) -> Path:
     outputs E2,out + E4,out, dissipation W1, W2); packets sent per second in each direction with the delay.
     """
     task = WritingTask.from_dict(rec.meta["task"]) if "task" in rec.meta else WritingTask()
-    t = rec.t
+    # 250 Hz is plenty for the eye and keeps the figure fast to draw
+    step = 4
+    sl = slice(None, None, step)
+    t = rec.t[sl]
+    sig = {k: np.asarray(v)[sl] for k, v in rec.signals.items() if not k.startswith("sent_")}
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
     # letter
     a = ax[0, 0]
     ref, _ = task.reference(400)
     a.plot(ref[:, 0] * 100, ref[:, 1] * 100, color="tab:orange", lw=6, alpha=0.3, label="reference")
-    on = rec["intensity"] > 0
-    a.plot(rec["x_f"][:, 0] * 100, rec["x_f"][:, 1] * 100, color="0.8", lw=0.6, label="follower (air)")
+    on = sig["intensity"] > 0
+    a.plot(sig["x_f"][:, 0] * 100, sig["x_f"][:, 1] * 100, color="0.8", lw=0.6, label="follower (air)")
     a.scatter(
-        rec["x_f"][on, 0] * 100,
-        rec["x_f"][on, 1] * 100,
-        c=1 - rec["intensity"][on],
+        sig["x_f"][on, 0] * 100,
+        sig["x_f"][on, 1] * 100,
+        c=1 - sig["intensity"][on],
         cmap="gray",
         vmin=0,
         vmax=1,
@@ -49,17 +53,17 @@ def plot_recording(rec: Recording, path: str | Path, dpi: int = 110) -> Path:
     a.legend(loc="lower right", fontsize=7)
     # force
     a = ax[0, 1]
-    s = task.nearest_progress(rec["x_f"][:, :2])
-    a.plot(t, rec["f_n"], lw=0.8, label="F_n follower")
+    s = task.nearest_progress(sig["x_f"][:, :2])
+    a.plot(t, sig["f_n"], lw=0.8, label="F_n follower")
     a.plot(t[on], task.force(s[on]), ".", ms=1, color="tab:orange", label="F_ref at closest point")
-    a.plot(t, rec["f_l"][:, 2], lw=0.6, alpha=0.7, label="F_l,z displayed")
+    a.plot(t, sig["f_l"][:, 2], lw=0.6, alpha=0.7, label="F_l,z displayed")
     a.set_xlabel("t (s)")
     a.set_ylabel("force (N)")
     a.set_title("normal force")
     a.legend(fontsize=7)
     # energies
     a = ax[1, 0]
-    tot = lambda name: rec[name].sum(axis=1)  # noqa: E731
+    tot = lambda name: sig[name].sum(axis=1)  # noqa: E731
     a.plot(t, tot("e1") + tot("e3"), label="input E1 + E3")
     a.plot(t, tot("e2_out") + tot("e4_out"), label="output E2,out + E4,out")
     a.plot(t, tot("w1"), label="W_diss PC1")
@@ -72,13 +76,13 @@ def plot_recording(rec: Recording, path: str | Path, dpi: int = 110) -> Path:
     a = ax[1, 1]
     edges = np.arange(0, rec.duration + 1e-9, 0.5)
     for d in ("l2r", "r2l"):
-        counts, _ = np.histogram(t[rec[f"sent_{d}"]], bins=edges)
+        counts, _ = np.histogram(rec.t[rec[f"sent_{d}"]], bins=edges)
         a.step(edges[:-1], counts / 0.5, where="post", label=f"{d.upper()} packets/s")
     a.set_xlabel("t (s)")
     a.set_ylabel("packets / s")
     a.set_yscale("symlog", linthresh=10)
     b = a.twinx()
-    b.plot(t, rec["delay_l2r"], color="k", lw=0.8, ls="--", label="delay")
+    b.plot(t, sig["delay_l2r"], color="k", lw=0.8, ls="--", label="delay")
     b.set_ylabel("one-way delay (s)")
     rates = rec.packet_rates()
     a.set_title(f"packets: L2R {rates['l2r']:.0f}/s, R2L {rates['r2l']:.0f}/s")

@@ -112,3 +112,26 @@ def test_bad_inputs():
         demonstration_metrics(rec, block_s=-1.0)
     with pytest.raises(ValueError):
         weight_table([])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_weights_finite_in_unit_interval_whatever_the_signals(seed):
+    from netlfd.teleop import Recording
+
+    base = [simulate(participant=0, delay=d, seed=0) for d in (0.1, 0.3)]
+    rng = np.random.default_rng(seed)
+    recs = []
+    for i, r in enumerate(base):
+        sig = dict(r.signals)
+        n = r.n_ticks
+        for name in ("f_l", "f_f", "x_f"):
+            sig[name] = rng.normal(scale=rng.choice([0.0, 1e-3, 1.0, 100.0]), size=(n, 3))
+        for name in ("w1", "w2", "e2_des", "e4_des"):
+            sig[name] = rng.normal(scale=rng.choice([0.0, 1.0]), size=(n, 3)).cumsum(axis=0)
+        sig["f_n"] = np.abs(rng.normal(size=n)) * (i == 0 and seed % 2 == 0)  # sometimes never in contact
+        recs.append(Recording(sig, r.dt, r.meta))
+    for block in (None, 1.0):
+        wt = weight_table(recs, block)
+        for m in METRICS:
+            flat = np.concatenate(wt.weights[m])
+            assert np.all(np.isfinite(flat)) and np.all((flat >= 0) & (flat <= 1)), m

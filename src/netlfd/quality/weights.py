@@ -97,7 +97,8 @@ def demonstration_metrics(
         Block length in s; ``None`` = one value for the whole window.
     window : {"contact", "all"}
         Part of the recording that is scored: from the first to the last tick in contact (the letter
-        itself; default), or everything including approach and lift-off. Blocks start at the window start.
+        itself; default; the whole recording if it never touches the paper), or everything including
+        approach and lift-off. Blocks start at the window start.
     task : WritingTask, optional
         Reference for Oracle (default: the task stored in the recording).
     alignment : {"delay", "held_packet"}
@@ -124,7 +125,10 @@ def demonstration_metrics(
             f"longer than the demonstration ({rec.duration} s)"
         )
     if window == "contact":
-        lo, hi = rec.contact_range(task.f_deposit)
+        try:
+            lo, hi = rec.contact_range(task.f_deposit)
+        except ValueError:  # never on the paper: score the whole recording
+            lo, hi = 0, n
     elif window == "all":
         lo, hi = 0, n
     else:

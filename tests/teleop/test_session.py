@@ -135,3 +135,17 @@ def test_recording_rejects_mismatched_signals():
     del sig["x_f"]
     with pytest.raises(ValueError, match="missing"):
         Recording(sig, rec.dt, rec.meta)
+
+
+def test_protocol_sets():
+    from netlfd.teleop import CONSTANT_DELAYS, simulate_protocol
+
+    const = simulate_protocol(2, "constant", delays=(0.0, 0.3), seed=1)
+    assert [r.label for r in const] == ["d0", "d0.3"]
+    assert [r.mean_delay() for r in const] == pytest.approx([0.0, 0.3])
+    assert CONSTANT_DELAYS == (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
+    tv = simulate_protocol(2, "time_varying", seed=1)
+    phases = [r.meta["channel"]["forward"]["phase"] for r in tv]
+    np.testing.assert_allclose(phases, [0.0, 0.7 * np.pi, 1.4 * np.pi])
+    with pytest.raises(ValueError):
+        simulate_protocol(2, "other")

@@ -11,7 +11,7 @@ from netlfd.teleop.deadband import deadband_encode
 from netlfd.teleop.operator import Participant
 from netlfd.teleop.passivity import block_dissipation_ratio, dissipation_ratio, energy_margin
 from netlfd.teleop.recording import DEMONSTRATION_COLUMNS, Recording
-from netlfd.teleop.session import simulate
+from netlfd.teleop.session import CONSTANT_DELAYS, simulate, simulate_protocol
 
 __all__ = [
     "Channel",
@@ -30,4 +30,6 @@ __all__ = [
     "block_dissipation_ratio",
     "energy_margin",
     "simulate",
+    "simulate_protocol",
+    "CONSTANT_DELAYS",
 ]

@@ -20,7 +20,7 @@ from netlfd.teleop.config import ControllerParams, DeadbandConfig, DeviceParams,
 from netlfd.teleop.operator import Participant, operator_noise
 from netlfd.teleop.recording import SIGNAL_INFO, Recording
 
-__all__ = ["simulate", "build_inputs"]
+__all__ = ["simulate", "simulate_protocol", "build_inputs", "CONSTANT_DELAYS"]
 
 DT = 1e-3
 _PC_MODES = {"off": 0, "tdpa": 1, "tdpa_er": 2}
@@ -248,3 +248,47 @@ def recording_from_log(log: np.ndarray, schedule: dict[str, np.ndarray], meta: d
     for name, arr in schedule.items():
         sig[name] = np.ascontiguousarray(arr[:n])
     return Recording(sig, DT, meta)
+
+
+CONSTANT_DELAYS = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
+
+
+def simulate_protocol(
+    participant: Participant | int,
+    condition: str = "constant",
+    *,
+    delays: tuple[float, ...] = CONSTANT_DELAYS,
+    n_time_varying: int = 3,
+    seed: int = 0,
+    **kwargs,
+) -> list[Recording]:
+    """The NetLfD letter-writing protocol for one participant.
+
+    Parameters
+    ----------
+    participant : Participant or int
+    condition : {"constant", "time_varying"}
+        One demonstration per constant delay of ``delays`` (NetLfD: 0-0.5 s), or ``n_time_varying``
+        demonstrations under the sinusoidal delay 0.15-0.45 s, period 15 s, phase ``0.7 pi j``.
+    seed : int
+        Base seed; demonstration ``j`` uses ``seed * 1000 + j``.
+    **kwargs
+        Passed to :func:`simulate`.
+
+    Returns
+    -------
+    list of Recording
+        Labelled ``d<delay>`` or ``tv<j>``.
+    """
+    if condition == "constant":
+        specs = [(f"d{d:g}", d) for d in delays]
+    elif condition == "time_varying":
+        specs = [(f"tv{j}", SinusoidalDelay.netlfd(j)) for j in range(int(n_time_varying))]
+    else:
+        raise ValueError(
+            f"simulate_protocol: condition must be 'constant' or 'time_varying', got {condition!r}"
+        )
+    return [
+        simulate(participant=participant, delay=d, seed=seed * 1000 + j, label=label, **kwargs)
+        for j, (label, d) in enumerate(specs)
+    ]

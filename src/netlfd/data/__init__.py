@@ -1,5 +1,6 @@
-"""netlfd.data: storage of demonstrations (HDF5 schema for teleoperation recordings)."""
+"""netlfd.data: Demonstration / Dataset containers and the HDF5 schemas of recordings and data sets."""
 
+from netlfd.data.demonstration import DATASET_FORMAT, Dataset, Demonstration
 from netlfd.data.hdf5 import (
     FORMAT,
     SCHEMA_VERSION,
@@ -10,6 +11,9 @@ from netlfd.data.hdf5 import (
 )
 
 __all__ = [
+    "DATASET_FORMAT",
+    "Dataset",
+    "Demonstration",
     "FORMAT",
     "SCHEMA_VERSION",
     "load_recording",

@@ -55,6 +55,7 @@ class HumanGuide:
         self.env = env
         self.rng = rng
         self.speed = rng.uniform(*speed_range)
+        self.perception_std = perception_std
         self.perception_error = rng.normal(0.0, perception_std, 2)
         self.yaw_error = np.deg2rad(rng.normal(0.0, yaw_perception_std_deg))
         self.tremor_std = tremor_std
@@ -70,6 +71,10 @@ class HumanGuide:
         self.frame = self.env.object_pose().copy()
         self.pos = self.env.tcp_in_object(self.frame)[:3, 3].copy()
         self.yaw = self.env.tool_yaw_in_object(self.frame)
+
+    def relook(self) -> None:
+        """Look again, closer, after a failed attempt: a new perception error of half the spread."""
+        self.perception_error = self.rng.normal(0.0, self.perception_std / 2, 2)
 
     @property
     def obs(self) -> Observation:

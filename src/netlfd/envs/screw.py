@@ -151,8 +151,10 @@ class ScrewEnv(InsertionEnv):
         g = guide
         quarter = np.pi / 2
         home = g.yaw
+        # Turn on a little past the mark: the thread springs back slightly when the push is released.
+        far = lambda: self.screw_advance() >= p.advance + 0.0004  # noqa: E731
         for _ in range(6):
-            if self.success():
+            if far():
                 break
             # Seat: aim at the slot direction nearest to a start a little anticlockwise of the bottleneck
             # angle (the cross repeats every quarter turn), which leaves wrist range for the stroke.
@@ -169,24 +171,25 @@ class ScrewEnv(InsertionEnv):
                 k += 1
                 amp = np.deg2rad(min(3.0 + 0.05 * k, 12.0))
                 g.yaw = aim + amp * np.sin(2 * np.pi * k / 60.0)
-                r = min(0.0000025 * k, 0.001)
+                r = min(0.000004 * k, 0.0015)
                 g.pos[:2] = xy + r * np.array([np.cos(2 * np.pi * k / 90.0), np.sin(2 * np.pi * k / 90.0)])
                 g.pos[2] = g.tcp()[2] - 0.0015
                 yield g.command()
             if not engaged():
                 g.pos[2] = g.tcp()[2] + 0.003
                 yield from g.move(g.pos, speed=0.02)
+                g.relook()
                 continue
             yield from g.pause()
             # Stroke: press and turn clockwise (negative yaw about the object z axis).
             push = np.array([0.0, 0.0, p.push_force])
             start = self.screw_turn()
-            stroke = lambda s=start: self.screw_turn() <= s - quarter or self.success()  # noqa: E731
+            stroke = lambda s=start: self.screw_turn() <= s - quarter or far()  # noqa: E731
             g.pos[2] = g.tcp()[2] - 0.002
             yield from g.move(
-                g.pos, g.yaw - quarter - np.deg2rad(10), ang_speed=np.deg2rad(45), wrench=push, until=stroke
+                g.pos, g.yaw - quarter - np.deg2rad(25), ang_speed=np.deg2rad(45), wrench=push, until=stroke
             )
-            if self.success():
+            if far():
                 break
             # Lift off and turn back for the next stroke.
             g.pos[2] = g.tcp()[2] + 0.006

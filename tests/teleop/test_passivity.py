@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from netlfd.teleop import (
     Channel,
@@ -99,3 +101,29 @@ def test_rate_rises_with_delay_on_average_over_seeds():
     for d in (0.0, 0.2, 0.5):
         means.append(np.mean([dissipation_ratio(simulate(participant=p, delay=d, seed=p)) for p in range(4)]))
     assert means[0] < means[1] < means[2]
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    delay=st.floats(0.0, 0.5),
+    dbp=st.floats(0.0, 0.45),
+    loss=st.floats(0.0, 0.5),
+    gamma=st.floats(0.0, 1.0),
+    per_axis=st.booleans(),
+    mode=st.sampled_from(["tdpa_er", "tdpa"]),
+    participant=st.integers(0, 30),
+    seed=st.integers(0, 1000),
+)
+def test_energy_invariant_property(delay, dbp, loss, gamma, per_axis, mode, participant, seed):
+    rec = simulate(
+        participant=participant,
+        delay=Channel(delay, loss_l2r=loss, loss_r2l=loss),
+        deadband=DeadbandConfig(dbp=dbp),
+        passivity=PassivityConfig(mode=mode, gamma=gamma, per_axis=per_axis),
+        seed=seed,
+        max_duration=25.0,
+    )
+    s = rec.signals
+    margin = s["e1"] + s["e3"] + s["pending_pc1"] + s["pending_pc2"] - s["e2_out"] - s["e4_out"]
+    assert np.all(margin >= -1e-9 * (1.0 + s["e1"] + s["e3"]))
+    assert 0.0 <= dissipation_ratio(rec) <= 1.0

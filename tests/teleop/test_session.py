@@ -116,10 +116,13 @@ def test_simulated_demonstration_is_a_letter_c():
         {"delay": float("nan")},
         {"delay": "x"},
         {"deadband": "bad"},
+        {"passivity": PassivityConfig},
+        {"task": "C"},
+        {"participant": -1},
     ],
 )
 def test_bad_simulate_inputs(kw):
-    with pytest.raises((ValueError, AttributeError)):
+    with pytest.raises(ValueError):
         simulate(**kw)
 
 

@@ -73,6 +73,14 @@ def build_inputs(
     passivity = PassivityConfig() if passivity is None else passivity
     device = DeviceParams() if device is None else device
     controller = ControllerParams() if controller is None else controller
+    for name, value, kind in (
+        ("deadband", deadband, DeadbandConfig),
+        ("passivity", passivity, PassivityConfig),
+        ("device", device, DeviceParams),
+        ("controller", controller, ControllerParams),
+    ):
+        if not isinstance(value, kind):
+            raise ValueError(f"simulate: {name} must be a {kind.__name__}, got {type(value).__name__}")
     channel = _as_channel(delay)
     if channel.max_delay >= participant.t_nom:
         raise ValueError(

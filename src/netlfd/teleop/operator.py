@@ -4,6 +4,15 @@ The closed-loop operator dynamics (perception delays, crossover-regressed visual
 arm, force regulation, speed-accuracy progress) run inside the 1 kHz kernel (:mod:`netlfd.teleop._loop`);
 this module holds what a participant *is* (Sec. 6.4 of the specification) and draws the noise sequences that
 the kernel consumes. Noise parameters do not depend on the delay: degradation must come from the loop.
+
+Choices the specification leaves open (all [P]):
+
+* the path progress ``s`` stays at 0 during the approach and starts when contact is perceived;
+* the proprioceptive delay ``tau_p`` enters only the crossover regression of the visual gain; the arm
+  impedance acts on the stylus without delay;
+* the perception noise acts on the haptic force cue; the visual colour cue ``F_sat I_pen`` is noise-free;
+* the operator's view shows the pencil (position, intensity and progress) delayed by ``T_vis + tau_v`` with
+  ``T_vis`` the current R2L delay (``visual_delay=True``) or 0 (local screen).
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ import typer
 app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: learning in-contact skills")
 study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")
 app.add_typer(study_app, name="study")
+study_app.command("insertion")(__import__("netlfd.studies.cli", fromlist=["insertion"]).insertion)
 from netlfd.teleop.cli import teleop_app  # noqa: E402
 
 app.add_typer(teleop_app, name="teleop")

@@ -152,7 +152,10 @@ class OnlineExecutor:
             self.retries_ += 1
             if self.remember_failed_finals and self.planner.is_final[self._target]:
                 self.planner.remember(self._target)
-        self._target = self.planner.next_state(d)
+        current = self.planner.current_state(d)
+        if self.remember_failed_finals and not np.isfinite(self.planner.plan(current).score):
+            self.planner.forget_finals()  # every final state failed once: all may be tried again
+        self._target = self.planner.decide(current)
         self.decisions_ += 1
         self.trace_.append((self._time, self.planner.last_decision_.current, self._target, outcome))
         self._step_time = 0.0

@@ -107,7 +107,7 @@ class PathPlanner:
         n_candidates: int | None = None,
         n_history: int | None = None,
         distance_scale: np.ndarray | None = None,
-        max_expansions: int = 100_000,
+        max_expansions: int = 2_000,
     ) -> None:
         if method not in ("greedy", "exact"):
             raise ValueError(f"method must be 'greedy' or 'exact', got {method!r}")
@@ -172,6 +172,12 @@ class PathPlanner:
     def remember(self, state: int) -> None:
         """Put a state in the history even if it is final (a target found unreachable)."""
         self._append(int(state))
+
+    def forget_finals(self) -> None:
+        """Take remembered final states out of the history again."""
+        kept = [s for s in self._history if not self.is_final[s]]
+        self._history.clear()
+        self._history.extend(kept)
 
     def _append(self, state: int) -> None:
         # the history holds H distinct states, the most recently seen last

@@ -1,0 +1,137 @@
+"""Figures of the insertion study: demonstrations, key points, the HMM transition graph, a trial's states."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["write_figures", "plot_demos", "plot_transition_graph", "plot_state_path"]
+
+DT = 0.01
+
+
+def plot_demos(ax_rows, demos, model=None) -> None:
+    """z (mm), r_z (deg) and F_z (N) of each demonstration over time, key points marked."""
+    channels = ((2, 1e3, "z (mm)"), (5, np.rad2deg(1.0), "r_z (deg)"), (8, 1.0, "F_z (N)"))
+    for m, d in enumerate(demos):
+        t = np.arange(len(d)) * DT
+        for ax, (k, gain, label) in zip(ax_rows, channels, strict=True):
+            ax.plot(t, d[:, k] * gain, lw=0.8, label=f"demo {m}")
+            ax.set_ylabel(label)
+    if model is not None:
+        for i, (m, idx) in enumerate(zip(model.keypoint_demo, model.keypoint_index, strict=True)):
+            final = i in set(model.final_states_.tolist())
+            for ax, (k, gain, _) in zip(ax_rows, channels, strict=True):
+                ax.plot(
+                    idx * DT,
+                    model.means_[i, k] * gain,
+                    "s" if final else "o",
+                    ms=5 if final else 3,
+                    color="k",
+                    mfc="none" if not final else "k",
+                )
+    ax_rows[-1].set_xlabel("time (s)")
+    ax_rows[0].legend(fontsize=6, ncol=3)
+
+
+def plot_transition_graph(ax, model) -> None:
+    """The HMM tree: states placed by (phase in their demonstration, demonstration), edges a_ij > 1e-3."""
+    n = len(model.means_)
+    lengths = {}
+    for m, idx in zip(model.keypoint_demo, model.keypoint_index, strict=True):
+        lengths[m] = max(lengths.get(m, 0), idx)
+    x = np.array(
+        [
+            idx / max(lengths[m], 1) if i != 0 else 0.0
+            for i, (m, idx) in enumerate(zip(model.keypoint_demo, model.keypoint_index, strict=True))
+        ]
+    )
+    y = np.where(np.arange(n) == 0, (model.n_demos_ - 1) / 2, model.keypoint_demo.astype(float))
+    a = model.transmat_
+    for i in range(n):
+        for j in range(n):
+            if i != j and a[i, j] > 1e-3:
+                ax.annotate(
+                    "",
+                    xy=(x[j], y[j]),
+                    xytext=(x[i], y[i]),
+                    arrowprops={"arrowstyle": "->", "alpha": float(0.25 + 0.75 * a[i, j] / a[i].max())},
+                )
+    finals = np.zeros(n, bool)
+    finals[model.final_states_] = True
+    ax.scatter(x[~finals], y[~finals], s=18, c="tab:blue", zorder=3, label="state")
+    ax.scatter(x[finals], y[finals], s=40, c="tab:red", marker="s", zorder=3, label="final state")
+    ax.set_xlabel("phase of the key point in its demonstration")
+    ax.set_ylabel("demonstration")
+    ax.set_title(f"key-point HMM, {n} states (edges: a_ij > 0.001)")
+    ax.legend(fontsize=7)
+
+
+def plot_state_path(ax, trace, n_states: int, title: str) -> None:
+    """Targeted state over time of one trial; decision steps that ended stuck marked."""
+    t = np.array([row[0] for row in trace] + [trace[-1][0]])
+    target = np.array([row[2] for row in trace] + [trace[-1][2]])
+    ax.step(t, target, where="post", lw=1.0, label="next state s_n")
+    ax.plot([row[0] for row in trace], [row[1] for row in trace], ".", ms=4, label="current state s_c")
+    stuck = [row for row in trace if row[3] == "stuck"]
+    if stuck:
+        ax.plot([r[0] for r in stuck], [r[1] for r in stuck], "rx", label="stuck: retry")
+    ax.set_ylim(-1, n_states)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("state")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+
+
+def write_figures(out: Path, tasks, demos: dict, records: list[dict]) -> list[Path]:
+    """Write the study's PNG figures into ``<out>/figures``; returns their paths."""
+    from netlfd.studies.insertion import load_keypoint_model
+
+    folder = Path(out) / "figures"
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for task in tasks:
+        model_file = Path(out) / "models" / f"{task}_ohmm.npz"
+        model = load_keypoint_model(out, task) if model_file.exists() else None
+        fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+        plot_demos(axes, demos[task], model)
+        axes[0].set_title(f"{task}: demonstrations and key points (bottleneck frame)")
+        fig.tight_layout()
+        paths.append(folder / f"{task}_demos.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+        if model is None:
+            continue
+        fig, ax = plt.subplots(figsize=(7, 4))
+        plot_transition_graph(ax, model)
+        fig.tight_layout()
+        paths.append(folder / f"{task}_hmm.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+        trials = [
+            r
+            for r in records
+            if r["unit"]["task"] == task and r["unit"]["method"] == "ohmm-pa" and r["result"].get("trace")
+        ]
+        if trials:
+            # the most instructive trial: a success after retries, else any success, else the first
+            trials.sort(key=lambda r: (-r["result"]["success"], -min(r["result"]["retries"], 5)))
+            r = trials[0]
+            fig, ax = plt.subplots(figsize=(7, 3.5))
+            outcome = "success" if r["result"]["success"] else "failure"
+            plot_state_path(
+                ax,
+                r["result"]["trace"],
+                len(model.means_),
+                f"{task}, pose {r['unit']['pose']}: oHMM-PA state path ({outcome})",
+            )
+            fig.tight_layout()
+            paths.append(folder / f"{task}_trial.png")
+            fig.savefig(paths[-1], dpi=110)
+            plt.close(fig)
+    return paths

@@ -1,0 +1,43 @@
+"""``netlfd study insertion``: the oHMM-PA insertion study from the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+#: The smallest run that exercises the whole study: one task, two poses, short trials.
+QUICK = {"poses": 2, "time_limit_s": 12.0, "hmm_iter": 5}
+
+
+def insertion(
+    task: str = typer.Option("all", help="gear, plug, key, screw or all (the tasks netlfd.envs has)."),
+    poses: int = typer.Option(20, help="Object poses per task and method."),
+    seed: int = typer.Option(0, help="Seed of demonstrations, models and poses."),
+    out: Path = typer.Option(Path("results/insertion"), help="Results folder (resumable)."),
+    workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
+    scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
+    methods: str = typer.Option("ohmm-pa,ohmm-pa-exact,gmm10,gmm49,hsmm10", help="Comma-separated methods."),
+    quick: bool = typer.Option(False, help="Tiny run: first task only, 2 poses, 12 s trials."),
+) -> None:
+    """Run (or resume) the insertion study: oHMM-PA against GMM10, GMM49 and HSMM10 (Table I)."""
+    from netlfd.envs.tasks import TASKS
+    from netlfd.studies.insertion import ALL_TASKS, InsertionStudyConfig, run_insertion_study
+
+    available = [t for t in ALL_TASKS if t in TASKS]
+    tasks = available if task == "all" else [t.strip() for t in task.split(",")]
+    cfg = InsertionStudyConfig(
+        tasks=tasks, poses=poses, seed=seed, methods=[m.strip() for m in methods.split(",")]
+    )
+    if quick:
+        cfg.tasks = tasks[:1]
+        cfg.poses = min(poses, QUICK["poses"])
+        cfg.time_limit_s = QUICK["time_limit_s"]
+        cfg.hmm_iter = QUICK["hmm_iter"]
+    try:
+        report = run_insertion_study(cfg, out, workers=workers, scheduler=scheduler)
+    except ValueError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from err
+    typer.echo(report.read_text())
+    typer.echo(f"results written to {Path(out).resolve()}")

@@ -24,7 +24,7 @@ def plot_demos(ax_rows, demos, model=None) -> None:
             ax.plot(t, d[:, k] * gain, lw=0.8, label=f"demo {m}")
             ax.set_ylabel(label)
     if model is not None:
-        for i, (m, idx) in enumerate(zip(model.keypoint_demo, model.keypoint_index, strict=True)):
+        for i, idx in enumerate(model.keypoint_index):
             final = i in set(model.final_states_.tolist())
             for ax, (k, gain, _) in zip(ax_rows, channels, strict=True):
                 ax.plot(

@@ -36,6 +36,7 @@ def test_scripted_demonstrator_succeeds_at_evaluation_poses(name):
         run_script(env, env.demo_script(HumanGuide(env, np.random.default_rng(pose))))
         assert env.success(), f"{name} pose {pose}"
         assert env.time < env.time_limit_s
+        assert all(np.isfinite(v) for v in env.progress().values())
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -46,6 +47,9 @@ def test_doing_nothing_fails(name):
         obs = env.step(np.zeros(6))
     assert not env.success()
     np.testing.assert_allclose(obs.d[:3], 0.0, atol=2e-4)
+    before = make_insertion_task(name, pose_seed=3)
+    before.reset()
+    assert env.progress() == pytest.approx(before.progress(), abs=3e-3)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -135,3 +139,15 @@ def test_only_the_tool_touches_the_object(name):
             assert not bodies & arm
             touched |= tool in bodies
     assert touched and env.success()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_scripted_demonstrator_at_all_twenty_evaluation_poses(name):
+    wins = []
+    for pose in range(20):
+        env = make_insertion_task(name, pose_seed=pose)
+        env.reset()
+        run_script(env, env.demo_script(HumanGuide(env, np.random.default_rng(100 + pose))))
+        wins.append(env.success())
+    assert np.mean(wins) >= 0.95

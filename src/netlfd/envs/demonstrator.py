@@ -171,6 +171,7 @@ def demonstrate(
     seed: int = 0,
     params=None,
     max_attempts: int = 4,
+    guide_options: dict | None = None,
 ) -> list[np.ndarray]:
     """Record scripted kinesthetic demonstrations of one task.
 
@@ -188,6 +189,8 @@ def demonstrate(
     params : task parameter dataclass, optional
     max_attempts : int
         Attempts allowed per demonstration before giving up.
+    guide_options : dict, optional
+        Keyword arguments of :class:`HumanGuide` (speed range, perception errors, tremor).
 
     Returns
     -------
@@ -211,7 +214,7 @@ def demonstrate(
             env = make_insertion_task(task_name, pose_seed=10_000 + 100 * seed + k, params=params)
             k += 1
             env.reset()
-            guide = HumanGuide(env, np.random.default_rng(rng.integers(2**63)))
+            guide = HumanGuide(env, np.random.default_rng(rng.integers(2**63)), **(guide_options or {}))
             demo = run_script(env, env.demo_script(guide))
             if env.success():
                 demos.append(demo)

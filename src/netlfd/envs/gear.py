@@ -123,12 +123,14 @@ class GearEnv(InsertionEnv):
         body = f'<body name="object" {pose_attrs(self.object_base_pose)}>' + "\n".join(geoms)
         return body + "</body>", ""
 
-    def success(self) -> bool:
-        p = self.params
+    def progress(self) -> dict[str, float]:
+        """``height``: gear bottom above the collar (m); ``offset``: gear axis from the shaft axis (m)."""
         t = self.tcp_in_object()
-        seated = t[2, 3] <= p.collar_height + p.seated_tolerance
-        centred = np.hypot(t[0, 3], t[1, 3]) < 0.003
-        return bool(seated and centred)
+        return {"height": float(t[2, 3] - self.params.collar_height), "offset": float(np.hypot(*t[:2, 3]))}
+
+    def success(self) -> bool:
+        g = self.progress()
+        return bool(g["height"] <= self.params.seated_tolerance and g["offset"] < 0.003)
 
     def alignment_yaws(self) -> np.ndarray:
         """Tool yaws in the object frame (rad) at which the slots line up with the splines, within +-pi."""

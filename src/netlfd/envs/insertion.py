@@ -212,6 +212,10 @@ class InsertionEnv:
         """Whether the task is done, judged from the object (and tool) state."""
         raise NotImplementedError
 
+    def progress(self) -> dict[str, float]:
+        """The object-state quantities that ``success`` judges (SI units), for logs and reports."""
+        raise NotImplementedError
+
     def object_pose(self) -> np.ndarray:
         """Current pose of the object frame in the world, shape (4, 4) (moves for movable objects)."""
         return self.object_base_pose

@@ -153,12 +153,20 @@ class KeyEnv(InsertionEnv):
         """Angle the core has turned from its start, rad."""
         return float(self.data.qpos[self.model.joint("core_hinge").qposadr[0]])
 
+    def progress(self) -> dict[str, float]:
+        """``depth``: blade depth in the slot (m); ``turn``: core angle (rad); ``offset``: off axis (m)."""
+        t = self.tcp_in_object()
+        return {
+            "depth": float(self.params.slot_depth - t[2, 3]),
+            "turn": self.core_angle(),
+            "offset": float(np.hypot(t[0, 3], t[1, 3])),
+        }
+
     def success(self) -> bool:
         p = self.params
-        t = self.tcp_in_object()
-        depth = p.slot_depth - t[2, 3]
-        turned = self.core_angle() >= np.deg2rad(p.turn_deg)
-        return bool(turned and depth >= p.inserted_depth and np.hypot(t[0, 3], t[1, 3]) < 0.003)
+        g = self.progress()
+        turned = g["turn"] >= np.deg2rad(p.turn_deg)
+        return bool(turned and g["depth"] >= p.inserted_depth and g["offset"] < 0.003)
 
     def demo_script(self, guide):
         """Human strategy: align the blade with the slot, push it in, turn the key a quarter turn."""

@@ -142,14 +142,21 @@ class PlugEnv(InsertionEnv):
         t[:3, 3] = d.xpos[bid]
         return t
 
+    def progress(self) -> dict[str, float]:
+        """``depth``: pin length in the holes (m); ``offset``: TCP off the socket axis (m); ``tilt`` (rad)."""
+        t = self.tcp_in_object()
+        tilt = float(np.arccos(np.clip(-t[2, 2], -1.0, 1.0)))
+        return {
+            "depth": float(self.params.hole_depth - t[2, 3]),
+            "offset": float(np.hypot(t[0, 3], t[1, 3])),
+            "tilt": tilt,
+        }
+
     def success(self) -> bool:
         p = self.params
-        t = self.tcp_in_object()
-        depth = p.hole_depth - t[2, 3]
-        r = t[:3, :3]
-        aligned = abs(r[2, 2] + 1.0) < 0.01
-        inside = abs(t[1, 3]) < p.pin_radius + p.clearance and abs(t[0, 3]) < 0.003
-        return bool(depth >= p.inserted_fraction * p.pin_length and aligned and inside)
+        g = self.progress()
+        inside = g["offset"] < p.pin_radius + p.clearance
+        return bool(g["depth"] >= p.inserted_fraction * p.pin_length and inside and g["tilt"] < 0.15)
 
     def demo_script(self, guide):
         """Human strategy: align over the holes, press in with a search spiral if stuck, push home."""

@@ -138,6 +138,10 @@ class ScrewEnv(InsertionEnv):
         """How far the screw has gone in, m."""
         return -float(self.data.qpos[self.model.joint("screw_slide").qposadr[0]])
 
+    def progress(self) -> dict[str, float]:
+        """``advance``: how far the screw went in (m); ``turn``: its rotation (rad, negative = clockwise)."""
+        return {"advance": self.screw_advance(), "turn": self.screw_turn()}
+
     def success(self) -> bool:
         return self.screw_advance() >= self.params.advance
 

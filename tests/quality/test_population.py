@@ -101,20 +101,12 @@ def test_block_metrics_track_block_errors_under_time_varying_delay():
     assert c_delay > 0
 
 
-@pytest.mark.parametrize("exponent", [1.1, 1.45, 1.7])
-def test_hssim_trend_is_robust_to_the_stevens_exponent(exponent):
+def test_hssim_trend_is_robust_to_the_stevens_exponent():
     """Spec 5.3 sensitivity check: the delay trend of HSSIM holds for the Stevens-table exponents, for
     the 3-D force and for its normal component."""
-    for component in ("vector", "z"):
-        means = []
-        for d in (0.0, 0.5):
-            vals = [
-                demonstration_metrics(
-                    simulate(participant=p, delay=d, seed=p),
-                    component=component,
-                    hssim_kwargs={"exponent": exponent},
-                )[0]["hssim"][0]
-                for p in range(4)
-            ]
-            means.append(np.mean(vals))
-        assert means[0] > means[1], (component, means)
+    recs = {d: [simulate(participant=p, delay=d, seed=p) for p in range(4)] for d in (0.0, 0.5)}
+    for exponent in (1.1, 1.45, 1.7):
+        for component in ("vector", "z"):
+            kw = {"component": component, "hssim_kwargs": {"exponent": exponent}}
+            means = [np.mean([demonstration_metrics(r, **kw)[0]["hssim"][0] for r in recs[d]]) for d in recs]
+            assert means[0] > means[1], (exponent, component, means)

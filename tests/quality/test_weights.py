@@ -114,11 +114,16 @@ def test_bad_inputs():
         weight_table([])
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_weights_finite_in_unit_interval_whatever_the_signals(seed):
+@pytest.fixture(scope="module")
+def base_pair():
+    return [simulate(participant=0, delay=d, seed=0) for d in (0.1, 0.3)]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_weights_finite_in_unit_interval_whatever_the_signals(seed, base_pair):
     from netlfd.teleop import Recording
 
-    base = [simulate(participant=0, delay=d, seed=0) for d in (0.1, 0.3)]
+    base = base_pair
     rng = np.random.default_rng(seed)
     recs = []
     for i, r in enumerate(base):

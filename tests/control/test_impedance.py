@@ -147,3 +147,39 @@ def test_gravity_compensation_holds_still():
     assert np.abs(obs.d[:3]).max() < 1e-4
     assert np.abs(obs.d[3:6]).max() < 1e-3
     assert np.abs(obs.d[6:]).max() < 0.05
+
+
+def _step_overshoot(damping: str, axis: int, step: float) -> float:
+    from netlfd.envs import make_insertion_task
+
+    env = make_insertion_task("gear")
+    env.controller.damping = damping
+    env.reset()
+    target = np.zeros(6)
+    target[axis] = step
+    trace = np.array([env.step(target).d[axis] for _ in range(150)]) / step
+    assert abs(trace[-1] - 1.0) < 0.01
+    return float(trace.max() - 1.0) * abs(step)
+
+
+def test_task_space_inertia_damping_nearly_removes_overshoot():
+    # Mayr's D = 2 sqrt(K) is critical only for a unit mass; with the task-space inertia it is per axis.
+    for axis, step in ((0, 0.05), (2, -0.05)):
+        mass = _step_overshoot("mass", axis, step)
+        unit = _step_overshoot("unit", axis, step)
+        assert mass < 0.0015
+        assert mass < unit
+
+
+def test_set_stiffness_changes_the_spring_and_validates():
+    c = CartesianImpedanceController(nullspace_stiffness=0.0, max_torque_rate=None, nonlinear=False)
+    c.reset(np.zeros(7), np.zeros(3), np.eye(3))
+    c.set_stiffness(translational=[100.0, 200.0, 300.0], rotational=5.0)
+    s = _state([0.01, 0.01, 0.01])
+    s.bias = np.zeros(7)
+    tau = c.step(s)
+    np.testing.assert_allclose(tau[:3], [-1.0, -2.0, -3.0])
+    with pytest.raises(ValueError, match="translational"):
+        c.set_stiffness(translational=0.0)
+    with pytest.raises(ValueError, match="rotational"):
+        c.set_stiffness(rotational=-1.0)

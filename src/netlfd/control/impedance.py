@@ -231,7 +231,8 @@ class CartesianImpedanceController:
         target_pos: np.ndarray,
         target_rot: np.ndarray,
     ) -> None:
-        """Set the rest posture and the first target; zero the commanded wrench and the torque history."""
+        """Set the rest posture and the first target; restore the constructor stiffness, zero the wrench and
+        the torque history."""
         if self.damping not in ("mass", "unit"):
             raise ValueError(f"damping must be 'mass' or 'unit', got {self.damping!r}")
         self.q_ns_ = np.array(q_nullspace, dtype=float)
@@ -244,6 +245,27 @@ class CartesianImpedanceController:
         self.limits_ = np.broadcast_to(np.asarray(lim, float), self.q_ns_.shape).copy()
         self.wrench_ = np.zeros(6)
         self.set_target(target_pos, target_rot)
+
+    def set_stiffness(self, translational=None, rotational=None) -> None:
+        """Change the stiffness online (variable impedance); damping follows it at the next tick.
+
+        Parameters
+        ----------
+        translational : float or array_like, shape (3,), optional
+            Linear translational stiffness per base axis, N/m (> 0).
+        rotational : float or array_like, shape (3,), optional
+            Rotational stiffness per base axis, N m/rad (>= 0).
+        """
+        if translational is not None:
+            k = np.broadcast_to(np.asarray(translational, float), (3,)).copy()
+            if np.any(~np.isfinite(k)) or np.any(k <= 0):
+                raise ValueError(f"translational stiffness must be positive and finite, got {k}")
+            self.k_t_ = k
+        if rotational is not None:
+            k = np.broadcast_to(np.asarray(rotational, float), (3,)).copy()
+            if np.any(~np.isfinite(k)) or np.any(k < 0):
+                raise ValueError(f"rotational stiffness must be non-negative and finite, got {k}")
+            self.k_r_ = k
 
     def set_target(self, pos: np.ndarray, rot: np.ndarray, wrench: np.ndarray | None = None) -> None:
         """Target TCP pose (base frame: m, 3x3 rotation) and commanded wrench (N, N m; base axes)."""

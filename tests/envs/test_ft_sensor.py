@@ -29,3 +29,18 @@ def test_sensor_reads_zero_at_rest_in_other_orientations():
     for _ in range(200):
         obs = env.step(target)
     np.testing.assert_allclose(obs.d[6:], 0.0, atol=0.1)
+
+
+def test_sensor_reads_applied_torque_about_the_flange():
+    env = make_insertion_task("key", pose_seed=3)
+    env.reset()
+    tool = env.model.body("tool").id
+    force = np.array([2.0, 1.0, -4.0])
+    torque = np.array([0.1, -0.2, 0.3])
+    env.data.xfrc_applied[tool] = np.concatenate([force, torque])
+    for _ in range(150):
+        obs = env.step(np.zeros(6))
+    # xfrc_applied acts at the tool's centre of mass: its moment about the flange adds to the torque.
+    arm = env.data.xipos[tool] - env.data.site_xpos[env.model.site("ft").id]
+    np.testing.assert_allclose(obs.force_world, force, atol=0.1)
+    np.testing.assert_allclose(obs.torque_world, torque + np.cross(arm, force), atol=0.01)

@@ -28,7 +28,8 @@ parameter dataclass extending :class:`InsertionParams`:
 ``Observation``
     ``d`` (9,) = (x, y, z, r_x, r_y, r_z, F_x, F_y, F_z) in the bottleneck frame, F = force of the environment
     on the tool from the tared, gravity-compensated wrist sensor (mean over the decision period); ``time``,
-    ``q``, ``dq``, ``tcp_pose`` (4x4 world), ``tcp_velocity`` (6,) in bottleneck axes, ``force_world``.
+    ``q``, ``dq``, ``tcp_pose`` (4x4 world), ``tcp_velocity`` (6,) in bottleneck axes, ``force_world``,
+    ``torque_world`` (about the flange).
 ``demonstrate(task_name, n_demos=5, seed=0, params=None) -> list of (T_m, 9) arrays``
     Scripted kinesthetic demonstrations at 100 Hz from the bottleneck pose (per-demonstration speed, small
     perception errors, tremor, pauses, search motions when blocked), each ending with the task done.

@@ -61,6 +61,8 @@ class InsertionParams:
     ft_bias_std, ft_noise_std : float
         Standard deviation of the wrist sensor's constant force offset (drawn per world, removed by taring at
         ``reset``) and of its white noise per 1 kHz reading, N.
+    ft_torque_bias_std, ft_torque_noise_std : float
+        The same for the sensor's torque channels, N m.
     """
 
     object_xy: tuple[float, float] = (0.5, 0.0)
@@ -78,6 +80,8 @@ class InsertionParams:
     control_ticks: int = 10
     ft_bias_std: float = 0.5
     ft_noise_std: float = 0.05
+    ft_torque_bias_std: float = 0.01
+    ft_torque_noise_std: float = 0.002
 
 
 @dataclass
@@ -100,6 +104,8 @@ class Observation:
         TCP linear (m/s) and angular (rad/s) velocity in the bottleneck frame.
     force_world : ndarray, shape (3,)
         The compensated contact force in world axes, N.
+    torque_world : ndarray, shape (3,)
+        The compensated contact torque about the sensor origin (the flange) in world axes, N m.
     """
 
     d: np.ndarray
@@ -109,6 +115,7 @@ class Observation:
     tcp_pose: np.ndarray
     tcp_velocity: np.ndarray
     force_world: np.ndarray = field(repr=False)
+    torque_world: np.ndarray = field(repr=False)
 
 
 class InsertionEnv:
@@ -147,9 +154,15 @@ class InsertionEnv:
         self._draw_variation(rng)
         # The nominal world has no sensor offset but (reproducible) sensor noise.
         self._sensor_rng = np.random.default_rng([0 if pose_seed is None else pose_seed + 1, 1])
-        bias_std = 0.0 if pose_seed is None else p.ft_bias_std
-        self._ft_bias = self._sensor_rng.normal(0.0, bias_std, 3)
-        self._ft_tare = np.zeros(3)
+        on = 0.0 if pose_seed is None else 1.0
+        self._ft_bias = np.concatenate(
+            [
+                self._sensor_rng.normal(0.0, on * p.ft_bias_std, 3),
+                self._sensor_rng.normal(0.0, on * p.ft_torque_bias_std, 3),
+            ]
+        )
+        self._ft_noise = np.repeat([p.ft_noise_std, p.ft_torque_noise_std], 3)
+        self._ft_tare = np.zeros(6)
         if rng is None:
             err = np.zeros(3)
         else:
@@ -185,6 +198,7 @@ class InsertionEnv:
         self._ft = self.model.site("ft").id
         self._hand = self.model.body("hand").id
         self._force_adr = self.model.sensor("ft_force").adr[0]
+        self._torque_adr = self.model.sensor("ft_torque").adr[0]
         nv = self.model.nv
         self._jac = np.zeros((6, nv))
         self._mass = np.zeros((nv, nv))
@@ -243,7 +257,6 @@ class InsertionEnv:
     def reset(self) -> Observation:
         """Put the arm at rest at the bottleneck pose and the object at its start; return the observation."""
         mujoco.mj_resetData(self.model, self.data)
-        self._reset_object()
         if self._q_bottleneck is None:
             self._q_bottleneck = solve_ik(
                 self.model,
@@ -262,11 +275,8 @@ class InsertionEnv:
         self._bn_inv = invert_pose(self.bottleneck_pose)
         # Tare the sensor at rest, as one does before a recording: this removes its offset.
         self._ft_tare = self._sensor_tare()
-        self.last_observation = self._observe(self._contact_force())
+        self.last_observation = self._observe(self._contact_wrench())
         return self.last_observation
-
-    def _reset_object(self) -> None:
-        """Set the object's joints to their start state (after ``mj_resetData``)."""
 
     def step(self, target: np.ndarray, wrench: np.ndarray | None = None) -> Observation:
         """Track a target pose for one decision period.
@@ -297,12 +307,12 @@ class InsertionEnv:
                 raise ValueError(f"wrench must be a finite (3,) or (6,) vector, got {wrench!r}")
             w_world = np.concatenate([rot_bn @ w[:3], rot_bn @ w[3:]])
         self.controller.set_target(world[:3, 3], world[:3, :3], w_world)
-        reading = np.zeros(3)
+        reading = np.zeros(6)
         for _ in range(self.params.control_ticks):
             self._tick()
-            reading += self.data.sensordata[self._force_adr : self._force_adr + 3]
-        force = self._contact_force(reading / self.params.control_ticks, self.params.control_ticks)
-        self.last_observation = self._observe(force)
+            reading += self._raw_reading()
+        wrench = self._contact_wrench(reading / self.params.control_ticks, self.params.control_ticks)
+        self.last_observation = self._observe(wrench)
         return self.last_observation
 
     def _tick(self) -> None:
@@ -322,40 +332,48 @@ class InsertionEnv:
         d.ctrl[:7] = self.controller.step(state)
         mujoco.mj_step2(m, d)
 
-    def _payload_weight_in_site(self) -> np.ndarray:
-        """What the sensor reads from the payload's weight alone at rest, site axes, N."""
-        rot = self.data.site_xmat[self._ft].reshape(3, 3)
-        payload = self.model.body_subtreemass[self._hand]
-        return rot.T @ np.array([0.0, 0.0, payload * GRAVITY])
+    def _raw_reading(self) -> np.ndarray:
+        """True wrist force and torque (site axes), N and N m, shape (6,)."""
+        d = self.data.sensordata
+        return np.concatenate(
+            [d[self._force_adr : self._force_adr + 3], d[self._torque_adr : self._torque_adr + 3]]
+        )
+
+    def _payload_in_site(self) -> np.ndarray:
+        """What the sensor reads from the payload's weight alone at rest, site axes, shape (6,)."""
+        d = self.data
+        rot = d.site_xmat[self._ft].reshape(3, 3)
+        weight = np.array([0.0, 0.0, self.model.body_subtreemass[self._hand] * GRAVITY])
+        arm = d.subtree_com[self._hand] - d.site_xpos[self._ft]
+        return np.concatenate([rot.T @ weight, rot.T @ np.cross(arm, weight)])
 
     def _sensor_reading(self, raw: np.ndarray, n_average: int = 1, noise: bool = True) -> np.ndarray:
-        """Wrist force reading in site axes, N: the true ``raw`` value (mean of ``n_average`` 1 kHz samples)
-        plus the sensor offset and the white noise of that mean."""
+        """Wrist reading in site axes, shape (6,): the true ``raw`` value (mean of ``n_average`` 1 kHz
+        samples) plus the sensor offset and the white noise of that mean."""
         f = raw + self._ft_bias
-        if noise and self.params.ft_noise_std > 0:
-            f = f + self._sensor_rng.normal(0.0, self.params.ft_noise_std / np.sqrt(n_average), 3)
+        if noise:
+            f = f + self._sensor_rng.normal(0.0, 1.0, 6) * self._ft_noise / np.sqrt(n_average)
         return f
 
     def _sensor_tare(self) -> np.ndarray:
-        """Offset of the reading at rest without contact, site axes, N (what taring measures)."""
-        raw = self.data.sensordata[self._force_adr : self._force_adr + 3]
-        return self._sensor_reading(raw, noise=False) - self._payload_weight_in_site()
+        """Offset of the reading at rest without contact, site axes, shape (6,) (what taring measures)."""
+        return self._sensor_reading(self._raw_reading(), noise=False) - self._payload_in_site()
 
-    def _contact_force(self, raw: np.ndarray | None = None, n_average: int = 1) -> np.ndarray:
-        """Force of the environment on the tool, world axes, N.
+    def _contact_wrench(self, raw: np.ndarray | None = None, n_average: int = 1) -> np.ndarray:
+        """Force (N) and torque about the sensor origin (N m) of the environment on the tool, world axes.
 
         The wrist reading minus the tare taken at reset (bias compensation) minus the payload weight from its
-        known mass (gravity compensation), both in the sensor frame, rotated to the world. ``raw`` is the true
-        sensor value (default: the current one). The payload's inertial forces are not removed, as on a real
-        sensor without an accelerometer.
+        known mass and centre of mass (gravity compensation), in the sensor frame, rotated to the world.
+        ``raw`` is the true reading (default: the current one). The payload's inertial forces are not
+        removed, as on a real sensor without an accelerometer.
         """
         if raw is None:
-            raw = self.data.sensordata[self._force_adr : self._force_adr + 3]
+            raw = self._raw_reading()
         rot = self.data.site_xmat[self._ft].reshape(3, 3)
-        f = self._sensor_reading(raw, n_average) - self._ft_tare - self._payload_weight_in_site()
-        return -(rot @ f)
+        w = self._sensor_reading(raw, n_average) - self._ft_tare - self._payload_in_site()
+        return -np.concatenate([rot @ w[:3], rot @ w[3:]])
 
-    def _observe(self, force_world: np.ndarray) -> Observation:
+    def _observe(self, wrench_world: np.ndarray) -> Observation:
         d = self.data
         tcp = make_pose(d.site_xpos[self._tcp].copy(), d.site_xmat[self._tcp].reshape(3, 3).copy())
         rel = self._bn_inv @ tcp
@@ -363,7 +381,7 @@ class InsertionEnv:
         mujoco.mj_jacSite(self.model, d, self._jac[:3], self._jac[3:], self._tcp)
         twist = self._jac[:, :7] @ d.qvel[:7]
         vel = np.concatenate([rot_bn_t @ twist[:3], rot_bn_t @ twist[3:]])
-        dvec = np.concatenate([pose_to_vector(rel), rot_bn_t @ force_world])
+        dvec = np.concatenate([pose_to_vector(rel), rot_bn_t @ wrench_world[:3]])
         return Observation(
             d=dvec,
             time=float(d.time),
@@ -371,7 +389,8 @@ class InsertionEnv:
             dq=d.qvel[:7].copy(),
             tcp_pose=tcp,
             tcp_velocity=vel,
-            force_world=force_world.copy(),
+            force_world=wrench_world[:3].copy(),
+            torque_world=wrench_world[3:].copy(),
         )
 
     # -- helpers for tasks and demonstrators -----------------------------------------------

@@ -144,3 +144,61 @@ def test_forward_variable_needs_a_horizon(bad):
     model = HSMM(2, random_state=0).fit(_left_right_demos(np.random.default_rng(9))[:3])
     with pytest.raises(ValueError, match="n_steps"):
         model.forward_variable(n_steps=bad)
+
+
+def test_durations_are_exact_run_lengths():
+    # Fixed runs on well separated states: every run, first and last included, counts with its exact length.
+    rng = np.random.default_rng(10)
+    runs = [(10, 20, 30), (12, 18, 30), (8, 22, 30)]
+    demos = [CENTRES[np.repeat([0, 1, 2], r)][:, :2] * 10 + 0.1 * rng.normal(size=(sum(r), 2)) for r in runs]
+    model = HSMM(3, topology="left-right", init="kbins", random_state=0).fit(demos)
+    d = np.array(runs, dtype=float)
+    np.testing.assert_allclose(model.duration_means_, d.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(model.duration_stds_, np.maximum(d.std(axis=0), 1.0), rtol=1e-12)
+    weighted = HSMM(3, topology="left-right", init="kbins", random_state=0).fit(
+        demos, sample_weight=[3, 1, 0]
+    )
+    np.testing.assert_allclose(weighted.duration_means_, np.average(d, axis=0, weights=[3, 1, 0]), rtol=1e-12)
+
+
+def test_duration_pmf_is_the_discretised_gaussian_on_one_to_max():
+    from scipy.stats import norm
+
+    model = _tiny_hsmm(np.random.default_rng(11))
+    log_pmf, log_surv = model.duration_log_pmf()
+    d = np.arange(1, model.max_duration_ + 1)
+    pdf = norm.pdf(d[None], model.duration_means_[:, None], model.duration_stds_[:, None])
+    np.testing.assert_allclose(np.exp(log_pmf), pdf / pdf.sum(axis=1, keepdims=True), rtol=1e-12)
+    np.testing.assert_allclose(np.exp(log_surv), np.cumsum(np.exp(log_pmf)[:, ::-1], axis=1)[:, ::-1])
+
+
+@pytest.mark.parametrize("seed", [12, 13, 14])
+def test_viterbi_log_probability_equals_enumeration(seed):
+    rng = np.random.default_rng(seed)
+    model = _tiny_hsmm(rng)
+    X = rng.normal(size=(6, 2))
+    log_b = log_emissions(X, model.means_, model.covariances_)
+    log_pmf, log_surv = model.duration_log_pmf()
+    paths = _enumerate(model, log_b, 6)
+    log_prob, path = _inference.hsmm_viterbi(
+        np.log(model.startprob_), np.log(model.transmat_ + 1e-300), log_pmf, log_surv, log_b
+    )
+    assert np.isclose(log_prob, max(paths.values()), rtol=1e-12)
+    assert tuple(path) == max(paths, key=paths.get)
+
+
+def test_warm_start_from_a_fitted_hsmm_keeps_its_durations():
+    demos = _left_right_demos(np.random.default_rng(15))
+    model = HSMM(4, topology="left-right", init="kbins", random_state=0).fit(demos)
+    first = model.duration_means_.copy()
+    model.set_params(init_params="mc").fit(demos)  # start from the learned priors and transitions
+    np.testing.assert_allclose(model.duration_means_, first, rtol=0.1)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"min_duration_std": 0.0}, "min_duration_std"), ({"max_duration": 0}, "max_duration")],
+)
+def test_bad_duration_hyper_parameters(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        HSMM(2, **kwargs).fit(_left_right_demos(np.random.default_rng(16))[:3])

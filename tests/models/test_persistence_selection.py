@@ -57,3 +57,22 @@ def test_bic_selects_the_true_number_of_clusters():
     assert best.n_states == 3
     with pytest.raises(ValueError, match="criterion"):
         select_n_states(GaussianMixture, _demos(), [2], criterion="dic")
+
+
+def test_numpy_scalar_hyper_parameters_are_saved(tmp_path):
+    model = HSMM(np.arange(2, 4)[1], reg_covar=np.float32(1e-6), random_state=np.int64(7)).fit(_demos())
+    loaded = load(save(model, tmp_path / "m.npz"))
+    assert loaded.n_states == 3 and loaded.random_state == 7 and isinstance(loaded.n_states, int)
+    with pytest.raises(ValueError, match="cannot be saved"):
+        save(HSMM(3, random_state=np.random.default_rng(0)).fit(_demos()), tmp_path / "g.npz")
+
+
+def test_select_n_states_for_task_parameterized_models():
+    from netlfd.models import TPGaussianMixture
+
+    demos = _demos()
+    frames = [[(np.eye(2), np.zeros(2)), (2.0 * np.eye(2), np.ones(2))] for _ in demos]
+    best, scores = select_n_states(
+        lambda k: TPGaussianMixture(k, random_state=0), demos, [1, 3], frames=frames
+    )
+    assert best.n_states == 3 and set(scores) == {1, 3}

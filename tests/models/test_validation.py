@@ -101,3 +101,30 @@ def test_fixed_means_stay_fixed_and_rest_is_learned():
     model.fit(demos)
     assert np.array_equal(model.means_, fixed)
     assert model.transmat_[0, 1] > 0 and np.allclose(np.diag(model.covariances_[0]), 0.09, rtol=0.4)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"reg_covar": np.nan}, "reg_covar"), ({"tol": np.nan}, "tol"), ({"n_iter": 2.5}, "n_iter")],
+)
+def test_non_finite_hyper_parameters(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GaussianHMM(2, **kwargs).fit(_demos())
+
+
+def test_kmeans_needs_enough_distinct_samples():
+    X = [np.repeat([[0.0, 0.0], [1.0, 1.0]], 10, axis=0)]
+    with pytest.raises(ValueError, match="3 distinct weighted samples.*2"):
+        GaussianHMM(3, init="kmeans").fit(X)
+    GaussianHMM(3, init="kbins").fit(X)  # time segments need no distinct points
+
+
+def test_gmr_activations_must_be_probabilities():
+    from netlfd.models import GMR
+
+    model = GaussianMixture(2, random_state=0).fit(_demos())
+    gmr = GMR(model, [0], [1])
+    with pytest.raises(ValueError, match="row 1 is not a probability"):
+        gmr.predict(np.zeros((2, 1)), activations=np.array([[0.5, 0.5], [np.nan, 1.0]]))
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        gmr.predict(np.zeros((2, 1)), activations=np.full((2, 3), 1 / 3))

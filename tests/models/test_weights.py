@@ -200,3 +200,12 @@ def test_down_weighted_outlier_demo_moves_the_model_less():
         return np.abs(np.sort(model.means_[:, 1]) - np.sort(clean.means_[:, 1])).mean()
 
     assert shift(weighted) < 0.5 * shift(plain)
+
+
+@pytest.mark.parametrize("scale", [1e-170, 1e150])
+def test_a_common_weight_factor_changes_nothing(scale):
+    demos = _demos(6)
+    weights = [np.linspace(0.2, 1.0, len(x)) * (m + 1) for m, x in enumerate(demos)]
+    base = MODELS["hsmm"]().fit(demos, sample_weight=weights)
+    scaled = MODELS["hsmm"]().fit(demos, sample_weight=[w * scale for w in weights])
+    _assert_same(base, scaled, rtol=1e-9)

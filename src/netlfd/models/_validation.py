@@ -72,6 +72,10 @@ def as_weights(sample_weight, lengths: Sequence[int]) -> list[np.ndarray]:
     lengths : sequence of int
         Number of samples of each demonstration.
 
+    Returns
+    -------
+    list of (T_m,) arrays, rescaled so that the largest weight is 1 (the M-step does not depend on the scale).
+
     Raises
     ------
     ValueError
@@ -104,9 +108,12 @@ def as_weights(sample_weight, lengths: Sequence[int]) -> list[np.ndarray]:
                 f"sample_weight of demonstration {m} is negative or non-finite ({w[t]}) at sample {t}"
             )
         out.append(w)
-    if not any(w.any() for w in out):
+    peak = max(w.max() for w in out)
+    if peak == 0:
         raise ValueError("sample_weight is zero for every sample of every demonstration")
-    return out
+    # Eq. 4-7 are invariant to a common factor; scaling the largest weight to 1 keeps the products
+    # w_t * w_{t+1} of the transition update away from underflow and overflow.
+    return [w / peak for w in out]
 
 
 def check_n_states(n_states: int, n_samples: int) -> None:

@@ -88,10 +88,12 @@ class GaussianEmissionModel(BaseEstimator):
             )
         if self.init not in INITS:
             raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
-        if self.reg_covar < 0:
-            raise ValueError(f"reg_covar must be non-negative, got {self.reg_covar}")
-        if self.n_iter < 0:
-            raise ValueError(f"n_iter must be non-negative, got {self.n_iter}")
+        if not (np.isfinite(self.reg_covar) and self.reg_covar >= 0):
+            raise ValueError(f"reg_covar must be finite and non-negative, got {self.reg_covar}")
+        if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 0:
+            raise ValueError(f"n_iter must be a non-negative integer, got {self.n_iter!r}")
+        if np.isnan(self.tol):
+            raise ValueError("tol must be a number (use -inf to run all n_iter iterations), got nan")
 
     # -- input --------------------------------------------------------------------------------
     @staticmethod
@@ -202,6 +204,12 @@ class GaussianEmissionModel(BaseEstimator):
                 [np.minimum(np.arange(len(x)) * self.n_states // len(x), self.n_states - 1) for x in seqs]
             )
         keep = w > 0
+        n_distinct = len(np.unique(X[keep], axis=0))
+        if n_distinct < self.n_states:
+            raise ValueError(
+                f"init={self.init!r} needs at least n_states={self.n_states} distinct weighted samples, "
+                f"the demonstrations have {n_distinct} (use init='kbins' or fewer states)"
+            )
         if self.init == "random":
             picks = rng.choice(np.flatnonzero(keep), size=self.n_states, replace=False)
             dist = ((X[:, None, :] - X[picks][None]) ** 2).sum(axis=2)

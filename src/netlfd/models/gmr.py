@@ -59,11 +59,11 @@ class GMR:
         covariances : (N, len(out_dims), len(out_dims)) array (law of total covariance)
         """
         x_in = self._check_input(x_in)
-        h = self.responsibilities(x_in) if activations is None else np.asarray(activations, float)
-        if h.shape != (len(x_in), self.model.means_.shape[0]):
-            raise ValueError(
-                f"activations have shape {h.shape}, expected ({len(x_in)}, {self.model.means_.shape[0]})"
-            )
+        h = (
+            self.responsibilities(x_in)
+            if activations is None
+            else self._check_activations(activations, len(x_in))
+        )
         cond_means, cond_covs = gaussian.condition(
             self.model.means_, self.model.covariances_, self.in_dims, self.out_dims, x_in
         )
@@ -73,6 +73,20 @@ class GMR:
         )
         cov = second - mean[:, :, None] * mean[:, None, :]
         return mean, 0.5 * (cov + cov.transpose(0, 2, 1))
+
+    def _check_activations(self, activations, n_rows: int) -> np.ndarray:
+        h = np.asarray(activations, dtype=np.float64)
+        if h.shape != (n_rows, self.model.means_.shape[0]):
+            raise ValueError(
+                f"activations have shape {h.shape}, expected ({n_rows}, {self.model.means_.shape[0]})"
+            )
+        bad = ~np.isfinite(h).all(axis=1) | (h < 0).any(axis=1) | ~np.isclose(h.sum(axis=1), 1.0)
+        if bad.any():
+            raise ValueError(
+                f"activations row {np.flatnonzero(bad)[0]} is not a probability vector "
+                "(finite, non-negative, summing to 1)"
+            )
+        return h
 
     def _check_input(self, x_in: np.ndarray) -> np.ndarray:
         x_in = np.asarray(x_in, dtype=np.float64)

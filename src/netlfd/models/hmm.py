@@ -182,7 +182,10 @@ class GaussianHMM(GaussianEmissionModel):
         return float(sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs))
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Smoothed state posteriors ``gamma_t(i)`` of one ``(T, D)`` demonstration, ``(T, K)``."""
+        """Smoothed state posteriors ``gamma_t(i) = P(z_t = i | x_1..x_T)`` of one demonstration, ``(T, K)``.
+
+        (:meth:`HSMM.predict_proba` returns filtered activations instead; see there.)
+        """
         (x,) = self._check_fitted_input([X])
         return self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[1]
 
@@ -193,6 +196,8 @@ class GaussianHMM(GaussianEmissionModel):
 
     def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""
+        if int(n_steps) < 1:
+            raise ValueError(f"n_steps must be at least 1, got {n_steps}")
         rng = np.random.default_rng(random_state)
         states = np.empty(n_steps, dtype=np.int64)
         states[0] = rng.choice(self.n_states, p=self.startprob_)

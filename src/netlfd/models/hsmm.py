@@ -78,9 +78,34 @@ class HSMM(GaussianHMM):
         self.min_duration_std = min_duration_std
         self.max_duration = max_duration
 
+    def _check_hyper_parameters(self) -> None:
+        super()._check_hyper_parameters()
+        if not (np.isfinite(self.min_duration_std) and self.min_duration_std > 0):
+            raise ValueError(f"min_duration_std must be positive (samples), got {self.min_duration_std}")
+        if self.max_duration is not None and int(self.max_duration) < 1:
+            raise ValueError(f"max_duration must be at least 1 sample or None, got {self.max_duration}")
+
     def _em(self, seqs: list, weights: list) -> None:
+        if "t" not in self.init_params and hasattr(self, "transmat_"):
+            self.transmat_ = self._markov_transitions()
         super()._em(seqs, weights)
         self._fit_durations(seqs, weights)
+
+    def _markov_transitions(self) -> np.ndarray:
+        """The HMM transitions an HSMM's ``transmat_`` (no self-loops) and durations stand for.
+
+        Baum-Welch keeps zeros at zero, so starting it from a semi-Markov matrix would forbid staying in a
+        state: a warm start from a fitted HSMM gets self-loops ``a_ii = 1 - 1/mu_i`` back first.
+        """
+        trans = np.array(self.transmat_, dtype=np.float64)
+        if np.any(np.diag(trans) < 1.0) and np.allclose(np.diag(trans)[np.diag(trans) < 1.0], 0.0):
+            if not hasattr(self, "duration_means_"):
+                raise ValueError("a transmat_ without self-loops needs duration_means_ to start from")
+            stay = 1.0 - 1.0 / np.maximum(self.duration_means_, 1.0)
+            absorbing = np.isclose(np.diag(trans), 1.0)
+            trans = trans * (1.0 - stay)[:, None] + np.diag(stay)
+            trans[absorbing] = np.eye(self.n_states)[absorbing]
+        return trans
 
     def _fit_durations(self, seqs: list, weights: list) -> None:
         log_start, log_trans = _log(self.startprob_), _log(self.transmat_)
@@ -180,7 +205,11 @@ class HSMM(GaussianHMM):
         )[1]
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Filtered state activations of one demonstration (see :meth:`forward_variable`)."""
+        """Filtered state activations ``P(z_t = i | x_1..x_t)`` of one demonstration, ``(T, K)``.
+
+        Unlike :meth:`GaussianHMM.predict_proba` (smoothed, uses the whole demonstration) this is the
+        causal forward variable, what an online reproduction can compute (see :meth:`forward_variable`).
+        """
         return self.forward_variable(X)
 
     def sample_states(self, n_steps: int, random_state=None) -> np.ndarray:

@@ -25,6 +25,13 @@ def register(cls: type) -> type:
     return cls
 
 
+def _json_scalar(value):
+    """numpy scalars in hyper-parameters become plain numbers; anything else cannot be stored."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise ValueError(f"hyper-parameter value {value!r} cannot be saved (only numbers, strings, None)")
+
+
 def save(model, path: str | Path) -> Path:
     """Write a fitted model to ``path`` (``.npz`` is appended when missing); returns the path written."""
     name = type(model).__name__
@@ -52,7 +59,7 @@ def save(model, path: str | Path) -> Path:
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_name(path.name + ".npz")
-    np.savez(path, __header__=np.array(json.dumps(header)), **arrays)
+    np.savez(path, __header__=np.array(json.dumps(header, default=_json_scalar)), **arrays)
     return path
 
 

@@ -11,6 +11,7 @@ def select_n_states(
     candidates: Iterable[int],
     criterion: str = "bic",
     sample_weight=None,
+    frames=None,
 ) -> tuple[object, dict[int, float]]:
     """Fit one model per candidate number of states and keep the one with the lowest criterion.
 
@@ -21,6 +22,7 @@ def select_n_states(
     candidates : iterable of int
     criterion : {"bic", "aic"}
     sample_weight : as for ``fit``
+    frames : list of per-demonstration frame lists, for the task-parameterized models
 
     Returns
     -------
@@ -32,8 +34,9 @@ def select_n_states(
     scores: dict[int, float] = {}
     best, best_score = None, float("inf")
     for n in candidates:
-        model = model_factory(int(n)).fit(X, sample_weight=sample_weight)
-        scores[int(n)] = float(getattr(model, criterion)(X))
+        args = (X,) if frames is None else (X, frames)
+        model = model_factory(int(n)).fit(*args, sample_weight=sample_weight)
+        scores[int(n)] = float(getattr(model, criterion)(*args))
         if scores[int(n)] < best_score:
             best, best_score = model, scores[int(n)]
     if best is None:

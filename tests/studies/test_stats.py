@@ -1,0 +1,56 @@
+"""ANOVA and Tukey HSD against hand-computed values."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import f as f_dist
+from scipy.stats import studentized_range
+
+from netlfd.studies.stats import one_way_anova, tukey_hsd
+
+GROUPS = {"a": [1.0, 2.0, 3.0], "b": [4.0, 5.0, 7.0], "c": [7.0, 8.0, 9.0]}
+
+
+def test_anova_matches_the_sums_of_squares_by_hand():
+    # grand mean 46/9; group means 2, 16/3, 8
+    grand = 46 / 9
+    ssb = 3 * ((2 - grand) ** 2 + (16 / 3 - grand) ** 2 + (8 - grand) ** 2)
+    ssw = 2.0 + (16 / 9 + 1 / 9 + 25 / 9) + 2.0  # within-group squared deviations
+    F = (ssb / 2) / (ssw / 6)
+    res = one_way_anova(GROUPS)
+    assert (res.df_between, res.df_within) == (2, 6)
+    assert res.statistic == pytest.approx(F, rel=1e-12)
+    assert res.pvalue == pytest.approx(f_dist.sf(F, 2, 6), rel=1e-10)
+    assert "F(2, 6)" in str(res)
+
+
+def test_anova_of_equal_groups_is_zero():
+    res = one_way_anova({"x": [1.0, 2.0, 3.0], "y": [3.0, 2.0, 1.0]})
+    assert res.statistic == pytest.approx(0.0, abs=1e-12)
+    assert res.pvalue == pytest.approx(1.0)
+
+
+def test_tukey_matches_the_studentized_range_by_hand():
+    means = {"a": 2.0, "b": 16 / 3, "c": 8.0}
+    mse = (2.0 + 42 / 9 + 2.0) / 6  # pooled within-group variance, df = 6
+    se = np.sqrt(mse / 3)  # equal group sizes n = 3
+    q_crit = studentized_range.ppf(0.95, 3, 6)
+    pairs = tukey_hsd(GROUPS)
+    assert [(p.a, p.b) for p in pairs] == [("a", "b"), ("a", "c"), ("b", "c")]
+    for p in pairs:
+        diff = means[p.a] - means[p.b]
+        assert p.diff == pytest.approx(diff, rel=1e-12)
+        assert p.pvalue == pytest.approx(studentized_range.sf(abs(diff) / se, 3, 6), rel=1e-3)
+        assert p.ci_low == pytest.approx(diff - q_crit * se, rel=1e-6)
+        assert p.ci_high == pytest.approx(diff + q_crit * se, rel=1e-6)
+    assert [p.significant for p in pairs] == [True, True, False]
+
+
+def test_bad_groups_are_named():
+    with pytest.raises(ValueError, match="at least 2 groups"):
+        one_way_anova({"a": [1.0, 2.0]})
+    with pytest.raises(ValueError, match="group 'b' has 1 value"):
+        tukey_hsd({"a": [1.0, 2.0], "b": [1.0]})
+    with pytest.raises(ValueError, match="group 'a' has a non-finite value at index 1"):
+        one_way_anova({"a": [1.0, np.nan], "b": [1.0, 2.0]})

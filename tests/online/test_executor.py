@@ -111,3 +111,21 @@ def test_executor_output_and_validation(model):
 def test_keypoints_are_few_compared_to_samples(demos):
     kp = extract_keypoints(demos)
     assert 5 < kp.n_points < 40
+
+
+def test_nearest_chains_let_demonstrations_share_states(demos):
+    kp = extract_keypoints(demos)
+    own, _ = initial_transitions(kp, demos, chain="own")
+    near, _ = initial_transitions(kp, demos, chain="nearest")
+    # "own": a left demonstration without key points of its own jumps from the start to its final state
+    lefts = [m for m in LEFT if len(kp.chain(m)) == 2]
+    assert lefts, "expected a left demonstration whose corners were all kept from demonstration 0"
+    m = lefts[0]
+    assert own[0, kp.final_states[m]] > 0
+    # "nearest": it passes through demonstration 0's key points instead and ends from the last of them
+    assert near[0, kp.final_states[m]] == 0
+    last = kp.chain(0)[-2]
+    assert near[last, kp.final_states[m]] > 0 and own[last, kp.final_states[m]] == 0
+    np.testing.assert_allclose(near.sum(axis=1), 1.0)
+    with pytest.raises(ValueError, match="chain"):
+        initial_transitions(kp, demos, chain="random")

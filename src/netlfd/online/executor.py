@@ -147,17 +147,26 @@ class OnlineExecutor:
         diff = (d - self._previous) / self.dt
         return float(np.linalg.norm(diff[:3])), float(np.linalg.norm(diff[3:6]))
 
+    def _reached(self, d: np.ndarray, state: int) -> bool:
+        goal = self.planner.means[state]
+        return bool(
+            np.linalg.norm(d[:3] - goal[:3]) < self.position_tol
+            and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
+        )
+
     def _decide(self, d: np.ndarray, outcome: str) -> None:
         if outcome == "stuck" and self._target is not None:
             self.retries_ += 1
             if self.remember_failed_finals and self.planner.is_final[self._target]:
                 self.planner.remember(self._target)
         current = self.planner.current_state(d)
-        if self.remember_failed_finals and not np.isfinite(self.planner.plan(current).score):
+        # the most likely state may be a final one while its pose is not reached (stuck short of it)
+        leave = bool(self.planner.is_final[current]) and not self._reached(d, current)
+        if self.remember_failed_finals and not np.isfinite(self.planner.plan(current, leave).score):
             self.planner.forget_finals()  # every final state failed once: all may be tried again
-        self._target = self.planner.decide(current)
+        self._target = self.planner.decide(current, leave)
         self.decisions_ += 1
-        self.trace_.append((self._time, self.planner.last_decision_.current, self._target, outcome))
+        self.trace_.append((self._time, current, self._target, outcome))
         self._step_time = 0.0
         self._still_time = 0.0
 
@@ -182,11 +191,7 @@ class OnlineExecutor:
             self._step_time += self.dt
             still = lin < self.stuck_speed and ang < self.stuck_angular_speed
             self._still_time = self._still_time + self.dt if still else 0.0
-            goal = self.planner.means[self._target]
-            reached = (
-                np.linalg.norm(d[:3] - goal[:3]) < self.position_tol
-                and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
-            )
+            reached = self._reached(d, self._target)
             at_final = self.planner.is_final[self._target]
             if at_final and reached and self._still_time >= self.hold_time:
                 self.done_ = True

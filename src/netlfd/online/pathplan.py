@@ -206,9 +206,14 @@ class PathPlanner:
             )
         return int(_kernels.current_state(x, self.means, self._prec_chol, self._log_norm))
 
-    def plan(self, current: int) -> PlanDecision:
-        """Best next state from ``current`` under the present history, without updating it."""
-        if self.is_final[current]:
+    def plan(self, current: int, leave_final: bool = False) -> PlanDecision:
+        """Best next state from ``current`` under the present history, without updating it.
+
+        A final ``current`` state is kept (the goal is reached) unless ``leave_final``: then paths to
+        the other final states are searched as from any state (the executor's way out when the
+        robot is stuck in a final state's region without reaching its pose).
+        """
+        if self.is_final[current] and not leave_final:
             return PlanDecision(current=current, next=current, score=0.0, length=0)
         excluded = np.zeros(self.n_states, dtype=np.bool_)
         if self._history:
@@ -240,9 +245,9 @@ class PathPlanner:
             return PlanDecision(current=current, next=current, score=np.inf, length=0)
         return PlanDecision(current=current, next=int(best), score=float(score), length=int(length))
 
-    def decide(self, current: int) -> int:
+    def decide(self, current: int, leave_final: bool = False) -> int:
         """One decision from a known current state: plan, then record s_c and s_n in the history."""
-        decision = self.plan(int(current))
+        decision = self.plan(int(current), leave_final)
         self._push(decision.current)
         self._push(decision.next)
         self.last_decision_ = decision

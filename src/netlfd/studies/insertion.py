@@ -272,6 +272,7 @@ def run_trial(unit: dict, out: str) -> dict:
         result = _run_offline(env, np.load(out / "models" / f"{task}_{method}.npy"))
     else:
         raise ValueError(f"unknown method {method!r}; choose from {METHODS}")
+    result["progress"] = {k: float(v) for k, v in env.progress().items()}
     return result
 
 

@@ -290,3 +290,19 @@ def test_no_path_keeps_the_current_state():
         PathPlanner(model(A, line_means(3)), [2], 1, method="dijkstra")
     with pytest.raises(ValueError, match="final_states"):
         PathPlanner(model(A, line_means(3)), [3], 1)
+
+
+def test_leaving_a_final_state_searches_the_other_finals():
+    A = np.zeros((5, 5))
+    A[0, 1], A[0, 2] = 0.5, 0.5
+    A[1, 1] = A[2, 3] = A[3, 3] = 1.0
+    A[2, 2] = 0.0
+    means = line_means(5)
+    p = planner(A, means, [1, 3], m=1, h=3)
+    assert p.plan(1).next == 1 and p.plan(1).length == 0
+    away = p.plan(1, leave_final=True)
+    assert away.next != 1 and away.length >= 1 and np.isfinite(away.score)
+    p.remember(3)
+    assert 3 in p.history
+    p.forget_finals()
+    assert 3 not in p.history

@@ -11,10 +11,11 @@ Methods
     Key-point HMM and the online executor with the paper's greedy or the shortest-path planner; a commanded
     wrench (the negated force of the targeted key point) on the plug and key tasks, as in the paper.
 ``gmm10`` / ``gmm49``
-    GMR of the pose given time on a 10- / 49-state GMM of (t, pose), replayed at 100 Hz.
+    GMR of the pose given time on a 10- / 49-state GMM of (t, pose), each demonstration's time stretched
+    to the mean duration (the usual time alignment), replayed at 100 Hz.
 ``hsmm10``
     A 10-state HSMM of the pose; the state sequence from its forward variable without observations over
-    the mean demonstration length, the pose the activation-weighted state means.
+    the longest demonstration, the pose the activation-weighted state means.
 The offline trajectories hold their last pose until the time limit.
 """
 
@@ -123,23 +124,24 @@ def load_or_record_demos(out: Path, task: str, n_demos: int, seed: int) -> list[
 
 
 def _fit_gmm_trajectory(demos: Sequence[np.ndarray], n_states: int, seed: int) -> np.ndarray:
+    """GMR of the pose given time; each demonstration's time stretched to the mean duration."""
     from netlfd.models import GMR, GaussianMixture
 
     dt = 0.01
-    data = [np.column_stack([np.arange(len(d)) * dt, d[:, :6]]) for d in demos]
-    gmm = GaussianMixture(n_states=n_states, random_state=seed).fit(data)
     n_steps = int(round(np.mean([len(d) for d in demos])))
-    t = np.arange(n_steps) * dt
-    mean, _ = GMR(gmm, in_dims=[0], out_dims=list(range(1, 7))).predict(t)
+    duration = (n_steps - 1) * dt
+    data = [np.column_stack([np.linspace(0.0, duration, len(d)), d[:, :6]]) for d in demos]
+    gmm = GaussianMixture(n_states=n_states, random_state=seed).fit(data)
+    mean, _ = GMR(gmm, in_dims=[0], out_dims=list(range(1, 7))).predict(np.arange(n_steps) * dt)
     return mean
 
 
 def _fit_hsmm_trajectory(demos: Sequence[np.ndarray], n_states: int, seed: int) -> np.ndarray:
+    """Activation-weighted pose means of the HSMM forward variable, over the longest demonstration."""
     from netlfd.models import HSMM
 
     hsmm = HSMM(n_states=n_states, random_state=seed).fit([d[:, :6] for d in demos])
-    n_steps = int(round(np.mean([len(d) for d in demos])))
-    h = hsmm.forward_variable(n_steps=n_steps)
+    h = hsmm.forward_variable(n_steps=max(len(d) for d in demos))
     return h @ hsmm.means_
 
 

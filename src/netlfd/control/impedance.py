@@ -267,6 +267,11 @@ class CartesianImpedanceController:
                 raise ValueError(f"rotational stiffness must be non-negative and finite, got {k}")
             self.k_r_ = k
 
+    def set_pose(self, pos: np.ndarray, rot: np.ndarray) -> None:
+        """Move the target pose (base frame) and keep the commanded wrench (a motion generator's update)."""
+        self.target_pos_ = np.asarray(pos, dtype=float)
+        self.target_rot_ = np.asarray(rot, dtype=float)
+
     def set_target(self, pos: np.ndarray, rot: np.ndarray, wrench: np.ndarray | None = None) -> None:
         """Target TCP pose (base frame: m, 3x3 rotation) and commanded wrench (N, N m; base axes)."""
         self.target_pos_ = np.array(pos, dtype=float)

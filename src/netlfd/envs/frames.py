@@ -66,3 +66,13 @@ def vector_to_pose(v: np.ndarray) -> np.ndarray:
     """(x, y, z, r_x, r_y, r_z) to a homogeneous transform, shape (4, 4)."""
     v = np.asarray(v, dtype=float)
     return make_pose(v[:3], euler_xyz_to_matrix(v[3:6]))
+
+
+def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a rotation vector (axis times angle, rad), by Rodrigues' formula."""
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = np.asarray(v, dtype=float) / angle
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)

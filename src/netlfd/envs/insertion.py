@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from netlfd.control.impedance import ArmState, CartesianImpedanceController
+from netlfd.control.impedance import ArmState, CartesianImpedanceController, rotation_error
 from netlfd.envs.frames import (
     invert_pose,
     make_pose,
     pose_to_vector,
     rot_x,
     rot_z,
+    rotvec_to_matrix,
     vector_to_pose,
 )
 from netlfd.envs.panda import READY_POSE, TORQUE_LIMITS, panda_scene_xml, solve_ik
@@ -58,6 +59,11 @@ class InsertionParams:
         Impedance controller gains (N/m above 10 mm, N m/rad, N m/rad).
     control_ticks : int
         Control ticks (1 ms each) per decision step.
+    max_target_speed, max_target_angular_speed : float or None
+        Speed limits of the robot's motion generator (m/s, rad/s): a new target is approached along a
+        straight line and a shortest rotation at most this fast, as the reference filtering of Mayr's
+        controller and Franka's examples do, so that a far target does not jerk the arm; None applies
+        targets at once.
     ft_bias_std, ft_noise_std : float
         Standard deviation of the wrist sensor's constant force offset (drawn per world, removed by taring at
         ``reset``) and of its white noise per 1 kHz reading, N.
@@ -78,6 +84,8 @@ class InsertionParams:
     rotational_stiffness: float = 60.0
     nullspace_stiffness: float = 10.0
     control_ticks: int = 10
+    max_target_speed: float | None = 0.1
+    max_target_angular_speed: float | None = 1.5
     ft_bias_std: float = 0.5
     ft_noise_std: float = 0.05
     ft_torque_bias_std: float = 0.01
@@ -273,6 +281,7 @@ class InsertionEnv:
         self.data.ctrl[:7] = self.data.qfrc_bias[:7]
         mujoco.mj_forward(self.model, self.data)
         self._bn_inv = invert_pose(self.bottleneck_pose)
+        self._ref = self.bottleneck_pose.copy()
         # Tare the sensor at rest, as one does before a recording: this removes its offset.
         self._ft_tare = self._sensor_tare()
         self.last_observation = self._observe(self._contact_wrench())
@@ -306,14 +315,37 @@ class InsertionEnv:
             if w.shape != (6,) or not np.all(np.isfinite(w)):
                 raise ValueError(f"wrench must be a finite (3,) or (6,) vector, got {wrench!r}")
             w_world = np.concatenate([rot_bn @ w[:3], rot_bn @ w[3:]])
-        self.controller.set_target(world[:3, 3], world[:3, :3], w_world)
+        self.controller.set_target(self._ref[:3, 3], self._ref[:3, :3], w_world)
+        refs = self._reference_path(world)
         reading = np.zeros(6)
-        for _ in range(self.params.control_ticks):
+        for pos, rot in refs:
+            self.controller.set_pose(pos, rot)
             self._tick()
             reading += self._raw_reading()
         wrench = self._contact_wrench(reading / self.params.control_ticks, self.params.control_ticks)
         self.last_observation = self._observe(wrench)
         return self.last_observation
+
+    def _reference_path(self, goal: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The controller's reference at each tick of this step, moving from the last one to ``goal``."""
+        p = self.params
+        n, dt = p.control_ticks, self.model.opt.timestep
+        p0, r0 = self._ref[:3, 3], self._ref[:3, :3]
+        dp = goal[:3, 3] - p0
+        dr = rotation_error(goal[:3, :3], r0)
+        dist, angle = float(np.linalg.norm(dp)), float(np.linalg.norm(dr))
+        # Fraction of the way covered per tick under both speed limits.
+        rate = np.inf
+        if p.max_target_speed is not None and dist > 0:
+            rate = min(rate, p.max_target_speed * dt / dist)
+        if p.max_target_angular_speed is not None and angle > 0:
+            rate = min(rate, p.max_target_angular_speed * dt / angle)
+        path = []
+        for k in range(1, n + 1):
+            s = min(1.0, k * rate)
+            path.append((p0 + s * dp, rotvec_to_matrix(s * dr) @ r0))
+        self._ref = make_pose(*path[-1])
+        return path
 
     def _tick(self) -> None:
         m, d = self.model, self.data

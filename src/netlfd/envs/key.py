@@ -24,6 +24,8 @@ class KeyParams(InsertionParams):
     ----------
     blade_half_thickness, blade_half_width, blade_length : float
         Key blade half-thickness, half-width (along the tool x axis) and length.
+    tip_length : float
+        Length of the blade's rounded (half-ellipsoid) tip.
     clearance : float
         Slot half-size minus blade half-size, in thickness and width.
     slot_depth : float
@@ -47,6 +49,7 @@ class KeyParams(InsertionParams):
     blade_half_thickness: float = 0.001
     blade_half_width: float = 0.004
     blade_length: float = 0.018
+    tip_length: float = 0.004
     clearance: float = 0.0005
     slot_depth: float = 0.015
     slot_yaw_range_deg: float = 20.0
@@ -74,20 +77,24 @@ class KeyEnv(InsertionEnv):
         #: Start angle of the slot about the lock z axis, rad.
         self.slot_yaw = 0.0 if rng is None else np.deg2rad(rng.uniform(-1, 1) * p.slot_yaw_range_deg)
 
+    #: Height of the lock frame (its base plate's underside rests on the table) above the table, m.
+    lock_lift = 0.006
+
     def entry_height(self) -> float:
-        return self.params.slot_depth
+        return self.lock_lift + self.params.slot_depth
 
     def _tool_xml(self):
         p = self.params
         tcp_z = 0.07 + 0.03 + 0.012 + p.blade_length
         z0 = tcp_z - p.blade_length
         t, w = p.blade_half_thickness, p.blade_half_width
+        tip = p.tip_length
         geoms = [
             f'<geom class="fixture" type="cylinder" fromto="0 0 0.07 0 0 {z0 - 0.012:.6g}" size="0.006"/>',
             box((0, 0, z0 - 0.006), (0.012, 0.003, 0.006)),
-            box_between((-w, -t, z0), (w, t, tcp_z - t)),
-            f'<geom class="fixture" type="capsule" fromto="{-w + t:.6g} 0 {tcp_z - t:.6g} '
-            f'{w - t:.6g} 0 {tcp_z - t:.6g}" size="{t}"/>',
+            box_between((-w, -t, z0), (w, t, tcp_z - tip)),
+            # A rounded tip (half an ellipsoid below the blade) that centres the key in the slot's mouth.
+            f'<geom class="fixture" type="ellipsoid" pos="0 0 {tcp_z - tip:.6g}" size="{w} {t} {tip}"/>',
         ]
         return "\n".join(geoms), tcp_z, 0.08
 
@@ -124,7 +131,7 @@ class KeyEnv(InsertionEnv):
         f, t = p.lock_friction, p.lock_travel
         c = np.cos(self.slot_yaw / 2), np.sin(self.slot_yaw / 2)
         lock = (
-            f'<body name="lock" pos="0 0 0.006">'
+            f'<body name="lock" pos="0 0 {self.lock_lift}">'
             f'<joint name="lock_x" type="slide" axis="1 0 0" range="{-t} {t}" frictionloss="{f}" '
             'damping="5"/>'
             f'<joint name="lock_y" type="slide" axis="0 1 0" range="{-t} {t}" frictionloss="{f}" '

@@ -67,8 +67,11 @@ class PlugEnv(InsertionEnv):
     name = "plug"
     params_class = PlugParams
 
+    #: Height of the socket frame (its floor's underside rests on the table) above the table, m.
+    socket_lift = 0.005
+
     def entry_height(self) -> float:
-        return self.params.hole_depth
+        return self.socket_lift + self.params.hole_depth
 
     def _tool_xml(self):
         p = self.params
@@ -129,7 +132,9 @@ class PlugEnv(InsertionEnv):
         inertial = '<inertial pos="0 0 0.01" mass="0.4" diaginertia="2e-4 2e-4 2e-4"/>'
         world = (
             f'<body name="table" {pose_attrs(self.object_base_pose)}>{pedestal(p.table_height)}'
-            f'<body name="socket" pos="0 0 0.005">{joints}{inertial}' + "\n".join(geoms) + "</body></body>"
+            f'<body name="socket" pos="0 0 {self.socket_lift}">{joints}{inertial}'
+            + "\n".join(geoms)
+            + "</body></body>"
         )
         return world, ""
 

@@ -1,11 +1,12 @@
 """Screw fastening: a cross-slotted screw on a screw joint, turned by a cross bit with axial force.
 
-Object frame (z up, origin on the table top): a fixed block holding the screw. The screw body has a slide
-and a hinge joint about z, coupled by an equality constraint (advance = pitch x turns / 2 pi, a right-hand
-thread: turning clockwise seen from above drives it down) and dry friction on the hinge. The head's cross
-slot is narrower than the bit's rounded blades, so the bit only sits in the slot edges and cams out under
-torque unless it is pressed down. The slot's phase is random per pose. The needed advance takes two
-quarter-turn strokes; the bit is lifted and turned back in between, as a person does with a screwdriver.
+Object frame (z up, origin on the table top): a fixed block holding the screw, whose head sits in a
+counterbore. The screw body has a slide and a hinge joint about z, coupled by an equality constraint
+(advance = pitch x turns / 2 pi, a right-hand thread: turning clockwise seen from above drives it down) and
+dry friction on the hinge. The head's cross slot is narrower than the bit's rounded blades, so the bit only
+sits in the slot edges and cams out under torque unless it is pressed down. The slot's phase is random per
+pose. The needed advance takes two quarter-turn strokes; the bit is lifted and turned back in between, as a
+person does with a screwdriver.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ class ScrewParams(InsertionParams):
         Half-width of the square head and its height above the block at the start.
     slot_half_width : float
         Half-width of the cross slot (smaller than the bit radius: the bit rests on the edges).
+    counterbore_gap : float
+        Gap between the head and the fixed counterbore around it (smaller than the bit's diameter).
     bit_radius, bit_half_length : float
         Radius and half-length of each of the bit's two crossed rounded blades.
     phase_range_deg : float
@@ -50,6 +53,7 @@ class ScrewParams(InsertionParams):
     head_radius: float = 0.006
     head_height: float = 0.004
     slot_half_width: float = 0.0012
+    counterbore_gap: float = 0.0015
     bit_radius: float = 0.0015
     bit_half_length: float = 0.004
     phase_range_deg: float = 45.0
@@ -90,24 +94,24 @@ class ScrewEnv(InsertionEnv):
             f'<geom class="fixture" type="capsule" fromto="0 {-L} {zc:.6g} 0 {L} {zc:.6g}" size="{r}" '
             'friction="0.3 0.005 0.0001"/>',
         ]
-        return "\n".join(geoms), tcp_z, 0.1
+        # The tool also touches the block (collision bit 2), which the screw head sinks into.
+        return "\n".join(g.replace("/>", ' conaffinity="3"/>') for g in geoms), tcp_z, 0.1
 
     def _world_xml(self):
         p = self.params
         base_top = self._head_base()
         w, R, h = p.slot_half_width, p.head_radius, p.head_height
         head = []
+        # The head is a column down to the block top, so nothing can slip under it; it sinks into the
+        # block as the screw advances (collision bits: screw 4 vs block 2 never collide, the tool sees both).
+        z0 = -base_top
         for sx in (-1, 1):
             for sy in (-1, 1):
                 x = sorted((sx * w, sx * R))
                 y = sorted((sy * w, sy * R))
-                head.append(box_between((x[0], y[0], 0), (x[1], y[1], h)))
-        head.append(box_between((-w, -w, 0), (w, w, h * 0.5)))
-        # The shank is for looks only: the block is welded to the world, so it would collide with it.
-        head.append(
-            f'<geom type="cylinder" fromto="0 0 {-base_top - 0.01:.6g} 0 0 0" size="0.002" contype="0" '
-            'conaffinity="0"/>'
-        )
+                head.append(box_between((x[0], y[0], z0), (x[1], y[1], h)))
+        head.append(box_between((-w, -w, z0), (w, w, h * 0.5)))
+        head = [g.replace("/>", ' contype="4" conaffinity="1"/>') for g in head]
         coef = p.pitch / (2 * np.pi)
         c, s = np.cos(self.phase / 2), np.sin(self.phase / 2)
         screw = (
@@ -119,11 +123,19 @@ class ScrewEnv(InsertionEnv):
             + "\n".join(head).replace('class="fixture"', 'class="fixture" friction="0.3 0.005 0.0001"')
             + "</body>"
         )
-        block = box_between((-0.02, -0.02, -0.004), (0.02, 0.02, 0.0))
-        world = (
-            f'<body name="object" {pose_attrs(self.object_base_pose)}>{pedestal(p.table_height)}'
-            f"{block}{screw}</body>"
-        )
+        # A counterbore around the head, so that a bit that skids off the head cannot drop beside it.
+        top, a, b = self.entry_height(), R + p.counterbore_gap, R + p.counterbore_gap + 0.006
+        collar = [
+            box_between((a, -b, 0), (b, b, top)),
+            box_between((-b, -b, 0), (-a, b, top)),
+            box_between((-a, a, 0), (a, b, top)),
+            box_between((-a, -b, 0), (a, -a, top)),
+        ]
+        fixed = box_between((-0.02, -0.02, -0.004), (0.02, 0.02, 0.0)) + pedestal(p.table_height)
+        fixed += "".join(collar)
+        fixed = fixed.replace("/>", ' contype="2" conaffinity="2"/>')
+        world = f'<body name="object" {pose_attrs(self.object_base_pose)}>{fixed}{screw}</body>'
+
         extra = (
             '<equality><joint joint1="screw_slide" joint2="screw_hinge" '
             f'polycoef="0 {coef:.9g} 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001"/></equality>'

@@ -13,6 +13,7 @@ app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: lear
 study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")
 app.add_typer(study_app, name="study")
 study_app.command("insertion")(__import__("netlfd.studies.cli", fromlist=["insertion"]).insertion)
+study_app.command("letter")(__import__("netlfd.studies.letter_cli", fromlist=["letter"]).letter)
 from netlfd.teleop.cli import teleop_app  # noqa: E402
 
 app.add_typer(teleop_app, name="teleop")

@@ -1,0 +1,45 @@
+"""``netlfd study letter``: the NetLfD letter-writing study from the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+#: The smallest run that exercises the whole study: 2 participants, 4 methods, 2 BIC candidates.
+QUICK = {
+    "participants": 2,
+    "methods": ["no_weight", "lowest_delay_demo", "hssim", "oracle"],
+    "n_states": [4, 8],
+    "n_iter": 20,
+    "scatter_delays": [0.0],
+}
+
+
+def letter(
+    participants: int = typer.Option(18, help="Simulated participants."),
+    seed: int = typer.Option(0, help="Seed of the participant population and the demonstrations."),
+    out: Path = typer.Option(Path("results/letter"), help="Results folder (resumable)."),
+    workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
+    scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
+    methods: str = typer.Option(None, help="Comma-separated subset of the methods (default: all)."),
+    quick: bool = typer.Option(False, help="Tiny run: 2 participants, 4 methods, BIC over 4 or 8 states."),
+) -> None:
+    """Run (or resume) the letter-writing study: weighted WHSMM learning under constant and time-varying
+    delay (NetLfD Sec. V-A, Tables II-III, Fig. 4, 7, 11)."""
+    from netlfd.studies.letter import LetterStudyConfig, run_letter_study
+
+    cfg = LetterStudyConfig(participants=participants, seed=seed)
+    if quick:
+        for name, value in QUICK.items():
+            setattr(cfg, name, value)
+        cfg.participants = min(participants, QUICK["participants"])
+    if methods:
+        cfg.methods = [m.strip() for m in methods.split(",") if m.strip()]
+    try:
+        report = run_letter_study(cfg, out, workers=workers, scheduler=scheduler)
+    except ValueError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from err
+    typer.echo(report.read_text())
+    typer.echo(f"results written to {Path(out).resolve()}")

@@ -384,9 +384,9 @@ def desired_trajectory(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate the learned velocity field from the start; the desired force along the way.
 
-    Integration (classical Runge-Kutta at ``skill.rate_hz``) stops once the path has come within 1 cm of the goal
-    and either reaches ``goal_tolerance`` or starts moving away from it, or after ``max_factor`` times the
-    demonstrated duration.
+    Integration (classical Runge-Kutta at ``skill.rate_hz``) stops once the path has come within 1 cm of
+    the goal and either reaches ``goal_tolerance`` or starts moving away from it, or after ``max_factor``
+    times the demonstrated duration.
 
     Returns
     -------
@@ -827,7 +827,8 @@ def write_report(
     lines = [
         "# NetLfD letter-writing study (simulated)",
         "",
-        f"{cfg.participants} simulated participants (population seed {cfg.seed}), teleoperated demonstrations "
+        f"{cfg.participants} simulated participants (population seed {cfg.seed}), teleoperated "
+        "demonstrations "
         "from the 1 kHz simulator (deadband 15 %, TDPA-ER), WHSMM of P(x'; x) and P(F_z; x) at "
         f"{cfg.rate_hz:g} Hz with the number of states from a weighted BIC over {cfg.n_states}, GMR "
         "reproduction on the simulated follower (Eq. 11: X-Y position, Z direct force control). Errors: "
@@ -859,14 +860,16 @@ def write_report(
             imps = {m: v for m, v in exp[measure].get("improvement_pct", {}).items() if m in WEIGHT_METRICS}
             best[measure] = max(imps.items(), key=lambda kv: kv[1]) if imps else None
         lines += [""]
+        paper_text = f"paper: up to {paper_pos:.0f} % (position) and {paper_force:.0f} % (force)."
         if best["position_rmse_cm"] and best["force_rmse_n"]:
             bp, bf = best["position_rmse_cm"], best["force_rmse_n"]
             lines.append(
                 f"Largest improvement of a weight metric over No-Weight: position {bp[1]:+.0f} % "
-                f"({METHOD_TITLES[bp[0]]}), force {bf[1]:+.0f} % ({METHOD_TITLES[bf[0]]}); paper: up to "
-                f"{paper_pos:.0f} % and {paper_force:.0f} %."
+                f"({METHOD_TITLES[bp[0]]}), force {bf[1]:+.0f} % ({METHOD_TITLES[bf[0]]}); {paper_text}"
             )
-            lines.append("")
+        else:
+            lines.append(f"No weight metric and No-Weight both in this run; {paper_text}")
+        lines.append("")
         lines += ["### ANOVA and Tukey HSD", ""]
         for measure, label in MEASURES.items():
             entry = exp[measure]
@@ -899,7 +902,8 @@ def write_report(
                 lines.append(
                     "  No-Weight against each method: "
                     + ", ".join(
-                        f"{METHOD_TITLES[p['b'] if p['a'] == 'no_weight' else p['a']]} p {_fmt_p(p['pvalue'])}"
+                        f"{METHOD_TITLES[p['b'] if p['a'] == 'no_weight' else p['a']]} "
+                        f"p {_fmt_p(p['pvalue'])}"
                         for p in nw
                     )
                     + "."
@@ -941,7 +945,8 @@ def write_report(
                 w = ex["result"]["weights"]
                 for i, d in enumerate(ex["result"]["demos"][: len(cfg.learn_delays)]):
                     lines.append(
-                        f"| {d['label']} | {d['delay_s']:.2f} | {w['hssim'][i]:.2f} | {w['force_rmse_lf'][i]:.2f} | "
+                        f"| {d['label']} | {d['delay_s']:.2f} | {w['hssim'][i]:.2f} | "
+                        f"{w['force_rmse_lf'][i]:.2f} | "
                         f"{w['one_minus_rate'][i]:.2f} | {w['delay_w'][i]:.2f} | "
                         f"{w['oracle_force'][i]:.2f}\\{w['oracle_position'][i]:.2f} |"
                     )
@@ -961,7 +966,8 @@ def write_report(
                 rp = exp["demo_correlation"]["position_rmse_cm"][metric]
                 f = lambda v: "-" if v is None else f"{v:+.2f}"  # noqa: E731
                 lines.append(
-                    f"| {METHOD_TITLES[metric]} | {f(rf)} ({PAPER_CORRELATION_FORCE[metric]:+.2f}) | {f(rp)} |"
+                    f"| {METHOD_TITLES[metric]} | {f(rf)} ({PAPER_CORRELATION_FORCE[metric]:+.2f}) | "
+                    f"{f(rp)} |"
                 )
             lines += [
                 "",
@@ -1009,8 +1015,9 @@ def _verdict(analysis: dict) -> list[str]:
             else:
                 verdict = "reproduced in direction and significance"
             lines.append(
-                f"- {title}, {label}: best weight metric {METHOD_TITLES[best_m]} {best_v:+.0f} % vs No-Weight "
-                f"(paper up to {paper:.0f} %); ANOVA {'significant' if anova_sig else 'not significant'} at 5 %; "
+                f"- {title}, {label}: best weight metric {METHOD_TITLES[best_m]} {best_v:+.0f} % vs "
+                f"No-Weight (paper up to {paper:.0f} %); ANOVA "
+                f"{'significant' if anova_sig else 'not significant'} at 5 %; "
                 f"{len(sig_nw)} weight metric(s) significantly different from No-Weight (Tukey) -> {verdict}."
             )
     return lines

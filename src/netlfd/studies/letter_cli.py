@@ -6,11 +6,11 @@ from pathlib import Path
 
 import typer
 
-#: The smallest run that exercises the whole study: 2 participants, 4 methods, 2 BIC candidates.
+#: The smallest run that exercises the whole study: 2 participants, 3 methods, 2 BIC candidates.
 QUICK = {
     "participants": 2,
-    "methods": ["no_weight", "lowest_delay_demo", "hssim", "oracle"],
-    "n_states": [4, 8],
+    "methods": ["no_weight", "lowest_delay_demo", "oracle"],
+    "n_states": [8, 12],
     "n_iter": 20,
     "scatter_delays": [0.0],
 }
@@ -23,7 +23,7 @@ def letter(
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
     methods: str = typer.Option(None, help="Comma-separated subset of the methods (default: all)."),
-    quick: bool = typer.Option(False, help="Tiny run: 2 participants, 4 methods, BIC over 4 or 8 states."),
+    quick: bool = typer.Option(False, help="Tiny run: 2 participants, 3 methods, BIC over 8 or 12 states."),
 ) -> None:
     """Run (or resume) the letter-writing study: weighted WHSMM learning under constant and time-varying
     delay (NetLfD Sec. V-A, Tables II-III, Fig. 4, 7, 11)."""

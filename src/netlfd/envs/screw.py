@@ -39,6 +39,8 @@ class ScrewParams(InsertionParams):
         Gap between the head and the fixed counterbore around it (smaller than the bit's diameter).
     bit_radius, bit_half_length : float
         Radius and half-length of each of the bit's two crossed rounded blades.
+    pilot_radius, pilot_protrusion : float
+        Radius of the ball pilot at the bit's centre and how far it reaches below the blades.
     phase_range_deg : float
         Half-width of the uniform slot phase relative to the bit at the bottleneck.
     push_force : float
@@ -56,6 +58,8 @@ class ScrewParams(InsertionParams):
     counterbore_gap: float = 0.0015
     bit_radius: float = 0.0015
     bit_half_length: float = 0.004
+    pilot_radius: float = 0.002
+    pilot_protrusion: float = 0.0005
     phase_range_deg: float = 45.0
     push_force: float = 12.0
     bottleneck_tool_yaw_deg: float = 60.0
@@ -85,13 +89,17 @@ class ScrewEnv(InsertionEnv):
     def _tool_xml(self):
         p = self.params
         tcp_z = 0.07 + 0.06
-        zc = tcp_z - p.bit_radius
+        # A ball pilot at the bit's centre, a little below the blades, centres the bit in the cross.
+        rp = p.pilot_radius
+        zc = tcp_z - p.pilot_protrusion - p.bit_radius
         r, L = p.bit_radius, p.bit_half_length
         geoms = [
             f'<geom class="fixture" type="cylinder" fromto="0 0 0.07 0 0 {zc:.6g}" size="0.003"/>',
             f'<geom class="fixture" type="capsule" fromto="{-L} 0 {zc:.6g} {L} 0 {zc:.6g}" size="{r}" '
             'friction="0.3 0.005 0.0001"/>',
             f'<geom class="fixture" type="capsule" fromto="0 {-L} {zc:.6g} 0 {L} {zc:.6g}" size="{r}" '
+            'friction="0.3 0.005 0.0001"/>',
+            f'<geom class="fixture" type="sphere" pos="0 0 {tcp_z - rp:.6g}" size="{rp}" '
             'friction="0.3 0.005 0.0001"/>',
         ]
         # The tool also touches the block (collision bit 2), which the screw head sinks into.

@@ -1,0 +1,69 @@
+"""What each task physically demands, checked with simple scripted pushes at the nominal pose."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from netlfd.envs import make_insertion_task
+
+
+def _push_straight(env, depth: float, wrench=None, steps: int = 250) -> None:
+    """Move the target straight down along the tool axis to ``depth`` below the bottleneck."""
+    for k in range(steps):
+        env.step(np.array([0.0, 0.0, min(depth, 0.0003 * k), 0.0, 0.0, 0.0]), wrench)
+
+
+def test_plug_needs_an_axial_force():
+    seated = 0.015 + 0.019  # bottleneck clearance + pin length
+    plain = make_insertion_task("plug")
+    plain.reset()
+    _push_straight(plain, seated)
+    pushed = make_insertion_task("plug")
+    pushed.reset()
+    _push_straight(pushed, seated, wrench=np.array([0.0, 0.0, 30.0]))
+    assert not plain.success() and plain.progress()["depth"] < 0.015
+    assert pushed.success()
+
+
+def test_gear_needs_the_splines_aligned():
+    env = make_insertion_task("gear")
+    env.reset()
+    _push_straight(env, 0.043)
+    assert env.success()
+    turned = make_insertion_task("gear")
+    turned.reset()
+    for k in range(150):
+        turned.step(np.array([0.0, 0.0, min(0.043, 0.0003 * k), 0.0, 0.0, np.deg2rad(20.0)]))
+    assert not turned.success() and turned.progress()["height"] > 0.01
+
+
+def test_key_goes_in_but_only_the_turn_succeeds():
+    env = make_insertion_task("key")
+    env.reset()
+    push = np.array([0.0, 0.0, 20.0])
+    _push_straight(env, 0.015 + 0.013, wrench=push)
+    assert env.progress()["depth"] > 0.012 and not env.success()
+    depth = env.last_observation.d[2]
+    for k in range(150):
+        env.step(np.array([0.0, 0.0, depth, 0.0, 0.0, -min(np.deg2rad(95.0), 0.02 * k)]), push * 0.25)
+    assert env.success()
+
+
+def _screw_stroke(push: float) -> float:
+    env = make_insertion_task("screw")
+    env.reset()
+    yaw = env.slot_yaw()
+    top = env.entry_height()
+    wrench = np.array([0.0, 0.0, push])
+    for k in range(150):
+        z = top + 0.01 - min(0.0105, 0.0002 * k)
+        env.step(env.object_to_bottleneck(np.array([0.0, 0.0, z]), yaw), wrench)
+    z = env.tcp_in_object()[2, 3]
+    for k in range(200):
+        env.step(env.object_to_bottleneck(np.array([0.0, 0.0, z]), yaw - min(np.pi / 2, 0.01 * k)), wrench)
+    return env.screw_advance()
+
+
+def test_screw_turns_only_when_pressed():
+    assert _screw_stroke(0.0) < 0.0002
+    assert _screw_stroke(12.0) > 0.001

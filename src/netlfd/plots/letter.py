@@ -90,6 +90,8 @@ def plot_scatter(axes, demos: list[dict]) -> None:
             )
             if len(pts):
                 sc = ax.scatter(pts[:, 0], pts[:, 1], c=pts[:, 2], s=10, cmap="viridis")
+                if len(pts) > 2 and np.ptp(pts[:, 0]) > 0 and np.ptp(pts[:, 1]) > 0:
+                    ax.set_title(f"r = {np.corrcoef(pts[:, 0], pts[:, 1])[0, 1]:+.2f}", fontsize=9)
             ax.set_xlabel(label)
             if col == 0:
                 ax.set_ylabel(ylabel)

@@ -257,8 +257,21 @@ def _weighted_bic(model, seqs: list[np.ndarray], weights: list[np.ndarray]) -> f
     return -2.0 * log_lik + model.n_parameters() * np.log(n_eff)
 
 
-def fit_whsmm(seqs: list[np.ndarray], weights: list[np.ndarray], candidates, n_iter: int, random_state: int):
+def fit_whsmm(
+    seqs: list[np.ndarray],
+    weights: list[np.ndarray],
+    candidates,
+    n_iter: int,
+    random_state: int,
+    reg_covar: float = 1e-3,
+):
     """WHSMM with the number of states of lowest weighted BIC.
+
+    The data are standardised per dimension (weighted mean and standard deviation) before fitting, so that
+    ``reg_covar`` is relative to each dimension's spread (positions in m, velocities in m/s and forces in N
+    differ by orders of magnitude; an absolute floor either swamps positions or leaves a state whose pen
+    stood still with a near-singular position covariance, whose GMR regression then has huge gains). The
+    returned model is mapped back to SI units.
 
     Parameters
     ----------
@@ -267,27 +280,38 @@ def fit_whsmm(seqs: list[np.ndarray], weights: list[np.ndarray], candidates, n_i
     candidates : iterable of int
     n_iter : int
     random_state : int
+    reg_covar : float
+        Covariance floor in standardised units (variance relative to the data's).
 
     Returns
     -------
     model : netlfd.models.HSMM
     scores : dict of int to float
-        Weighted BIC per candidate.
+        Weighted BIC per candidate (standardised data).
     """
     from netlfd.models import HSMM
 
+    stacked, w = np.concatenate(seqs), np.concatenate(weights)
+    if not w.any():
+        raise ValueError("fit_whsmm: every sample has weight 0")
+    centre = np.average(stacked, axis=0, weights=w)
+    scale = np.sqrt(np.average((stacked - centre) ** 2, axis=0, weights=w))
+    scale = np.where(scale > 0, scale, 1.0)
+    z = [(x - centre) / scale for x in seqs]
     best, best_score, scores = None, np.inf, {}
     n_weighted = sum(int(np.count_nonzero(w)) for w in weights)
     for k in candidates:
         if int(k) > n_weighted:
             continue
-        model = HSMM(n_states=int(k), reg_covar=1e-9, n_iter=n_iter, random_state=random_state)
-        model.fit(seqs, sample_weight=weights)
-        scores[int(k)] = _weighted_bic(model, seqs, weights)
+        model = HSMM(n_states=int(k), reg_covar=reg_covar, n_iter=n_iter, random_state=random_state)
+        model.fit(z, sample_weight=weights)
+        scores[int(k)] = _weighted_bic(model, z, weights)
         if scores[int(k)] < best_score:
             best, best_score = model, scores[int(k)]
     if best is None:
         raise ValueError(f"fit_whsmm: no candidate number of states fits {n_weighted} weighted samples")
+    best.means_ = centre + best.means_ * scale
+    best.covariances_ = best.covariances_ * np.outer(scale, scale)
     return best, scores
 
 
@@ -380,13 +404,13 @@ def fit_skill(
 
 # -- reproduction --------------------------------------------------------------------------------------
 def desired_trajectory(
-    skill: LetterSkill, goal_tolerance: float = 1e-3, max_factor: float = 1.5
+    skill: LetterSkill, goal_tolerance: float = 1e-3, max_factor: float = 1.5, substeps: int = 4
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate the learned velocity field from the start; the desired force along the way.
 
-    Integration (classical Runge-Kutta at ``skill.rate_hz``) stops once the path has come within 1 cm of
-    the goal and either reaches ``goal_tolerance`` or starts moving away from it, or after ``max_factor``
-    times the demonstrated duration.
+    Integration (classical Runge-Kutta, ``substeps`` steps per sample at ``skill.rate_hz``) stops once
+    the path has come within 1 cm of the goal and either reaches ``goal_tolerance`` or starts moving away
+    from it, or after ``max_factor`` times the demonstrated duration.
 
     Returns
     -------
@@ -399,7 +423,7 @@ def desired_trajectory(
     """
     field_v = _ConditionalMean(skill.motion, [0, 1], [2, 3])
     field_f = _ConditionalMean(skill.force, [0, 1], [2])
-    dt = 1.0 / skill.rate_hz
+    dt = 1.0 / (skill.rate_hz * substeps)
     x = skill.start[:2].copy()
     xs, vs = [], []
     best = np.inf
@@ -411,11 +435,13 @@ def desired_trajectory(
         if best < 0.01 and (dist <= goal_tolerance or dist > best):
             break
         best = min(best, dist)
-        # classical Runge-Kutta: explicit Euler spirals outwards on the curved letter by ~mm per letter
-        k2 = field_v((x + 0.5 * dt * v)[None])[0]
-        k3 = field_v((x + 0.5 * dt * k2)[None])[0]
-        k4 = field_v((x + dt * k3)[None])[0]
-        x = x + dt / 6.0 * (v + 2.0 * k2 + 2.0 * k3 + k4)
+        for _ in range(substeps):
+            # classical Runge-Kutta: explicit Euler spirals outwards on the curved letter by ~mm
+            k1 = field_v(x[None])[0]
+            k2 = field_v((x + 0.5 * dt * k1)[None])[0]
+            k3 = field_v((x + 0.5 * dt * k2)[None])[0]
+            k4 = field_v((x + dt * k3)[None])[0]
+            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     pos = np.asarray(xs)
     return pos, np.asarray(vs), np.maximum(field_f(pos)[:, 0], 0.0)
 

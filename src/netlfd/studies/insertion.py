@@ -341,6 +341,10 @@ def run_insertion_study(
         description="insertion trials",
         progress=progress,
     )
+    progress = {
+        (r["unit"]["task"], r["unit"]["method"], r["unit"]["pose"]): r["result"].get("progress", {})
+        for r in records
+    }
     rows = [
         {
             "task": r["unit"]["task"],
@@ -357,7 +361,7 @@ def run_insertion_study(
         writer.writeheader()
         writer.writerows(rows)
     figures = write_figures(out, cfg.tasks, demos, records)
-    return write_report(out, cfg, rows, infos, figures)
+    return write_report(out, cfg, rows, infos, figures, progress)
 
 
 # -- the report ----------------------------------------------------------------------------------
@@ -377,9 +381,17 @@ def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def write_report(
-    out: Path, cfg: InsertionStudyConfig, rows: list[dict], infos: dict, figures: list[Path]
+    out: Path,
+    cfg: InsertionStudyConfig,
+    rows: list[dict],
+    infos: dict,
+    figures: list[Path],
+    progress: dict | None = None,
 ) -> Path:
-    """Write ``report.md``: Table I beside the paper's, key-point state counts, durations, figures."""
+    """Write ``report.md``: Table I beside the paper's, key-point state counts, durations, figures.
+
+    ``progress`` maps (task, method, pose) to the world's progress measures at the end of the trial.
+    """
     lines = [
         "# oHMM-PA insertion study",
         "",
@@ -433,6 +445,31 @@ def write_report(
                 lines.append(f"| {task} | {method} | {dur:.2f} | {ret:.1f} |")
             else:
                 lines.append(f"| {task} | {method} | - | - |")
+    if progress:
+        lines += [
+            "",
+            "## How far failed trials got (median of the world's progress measures, SI units)",
+            "",
+            "| task | method | failed | progress |",
+            "|---|---|---|---|",
+        ]
+        for task in cfg.tasks:
+            for method in cfg.methods:
+                failed = [
+                    progress.get((task, method, r["pose"]), {})
+                    for r in rows
+                    if r["task"] == task and r["method"] == method and not r["success"]
+                ]
+                keys = sorted({k for p in failed for k in p})
+                text = ", ".join(f"{k} {np.median([p[k] for p in failed if k in p]):.4g}" for k in keys)
+                lines.append(f"| {task} | {method} | {len(failed)} | {text or '-'} |")
+    lines += [
+        "",
+        "Settings: key points with theta = "
+        f"{cfg.angle_deg} deg and Delta_min = {cfg.min_distance}; Baum-Welch {cfg.hmm_iter} iterations; "
+        f"commanded wrench (negated key-point force) for oHMM-PA on {', '.join(FORCE_TASKS)}; offline "
+        "trajectories hold their last pose until the time limit.",
+    ]
     lines += ["", "## Figures", ""]
     lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in figures]
     path = out / "report.md"

@@ -154,7 +154,7 @@ def test_eq8_filler_probabilities_and_threshold():
     idx = np.empty(4, np.int64)
     prob = np.empty(4)
     excluded = np.zeros(6, np.bool_)
-    n = _kernels.candidates(0, p.transmat, p._order_prob, p._order_dist, excluded, 4, 1e-3, idx, prob)
+    n = _kernels.candidates(0, p.transmat, p._order_prob, p._order_dist, excluded, 4, 1e-3, 0, idx, prob)
     assert n == 4
     np.testing.assert_array_equal(idx, [3, 1, 2, 4])
     np.testing.assert_allclose(prob, [0.5, 0.004, 0.003, 0.002])
@@ -306,3 +306,28 @@ def test_leaving_a_final_state_searches_the_other_finals():
     assert 3 in p.history
     p.forget_finals()
     assert 3 not in p.history
+
+
+def test_dead_end_filling_keeps_learned_transitions_alone():
+    A = 0.97 * np.eye(5)
+    A[0, 1] = A[1, 2] = A[2, 3] = A[3, 4] = 0.03
+    A[4, 4] = 1.0
+    means = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0.5, 0.1]], float)  # final 4 next to 0
+    # with a large M (many states), the first filler's 0.001 M outbids the chain: 1 / 0.04 < 4 / 0.03
+    always = planner(A, means, [4], m=40).plan(0)
+    assert always.next == 4 and always.length == 1
+    p = PathPlanner(
+        model(A, means), [4], 1, n_candidates=40, n_history=0, distance_scale=np.ones(2), fill="dead_end"
+    )
+    chained = p.plan(0)
+    assert chained.next == 1 and chained.length == 4
+    idx, prob = np.empty(2, np.int64), np.empty(2)
+    excluded = np.zeros(5, np.bool_)
+    n = _kernels.candidates(1, p.transmat, p._order_prob, p._order_dist, excluded, 2, 1e-3, 1, idx, prob)
+    assert n == 1 and idx[0] == 2
+    excluded[2] = True  # blocked: now a dead end, filled by the nearest states
+    n = _kernels.candidates(1, p.transmat, p._order_prob, p._order_dist, excluded, 2, 1e-3, 1, idx, prob)
+    assert n == 2 and set(idx[:n]) == {0, 4}
+    np.testing.assert_allclose(prob, [0.002, 0.001])
+    with pytest.raises(ValueError, match="fill"):
+        PathPlanner(model(A, means), [4], 1, fill="never")

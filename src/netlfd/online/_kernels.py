@@ -14,8 +14,12 @@ from numba import njit
 
 
 @njit(cache=True)
-def candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, out_idx, out_prob):
-    """Fill ``out_idx[:n]``, ``out_prob[:n]`` with the candidates of state ``i`` and return n <= m."""
+def candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, fill, out_idx, out_prob):
+    """Fill ``out_idx[:n]``, ``out_prob[:n]`` with the candidates of state ``i`` and return n <= m.
+
+    ``fill`` 0: fill up to m with nearest states (Eq. 8); 1: only at a dead end (no transition
+    above the threshold left).
+    """
     n_states = transmat.shape[0]
     n = 0
     for r in range(n_states):
@@ -28,6 +32,8 @@ def candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, out_
         out_idx[n] = j
         out_prob[n] = p
         n += 1
+    if fill == 1 and n > 0:
+        return n
     k = 0
     for r in range(n_states):
         if n >= m:
@@ -50,7 +56,9 @@ def candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, out_
 
 
 @njit(cache=True)
-def greedy_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, m, threshold, max_expansions):
+def greedy_plan(
+    start, transmat, order_prob, order_dist, is_final, excluded_in, m, threshold, fill, max_expansions
+):
     """The paper's search: for each first candidate, depth-first by probability until a final state.
 
     Returns
@@ -68,7 +76,7 @@ def greedy_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, 
     first_idx = np.empty(m, np.int64)
     first_prob = np.empty(m, np.float64)
     n_first = candidates(
-        start, transmat, order_prob, order_dist, excluded, m, threshold, first_idx, first_prob
+        start, transmat, order_prob, order_dist, excluded, m, threshold, fill, first_idx, first_prob
     )
     cand_idx = np.empty((n_states, m), np.int64)
     cand_prob = np.empty((n_states, m), np.float64)
@@ -88,7 +96,7 @@ def greedy_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, 
             stack[0] = c
             excluded[c] = True
             cand_n[0] = candidates(
-                c, transmat, order_prob, order_dist, excluded, m, threshold, cand_idx[0], cand_prob[0]
+                c, transmat, order_prob, order_dist, excluded, m, threshold, fill, cand_idx[0], cand_prob[0]
             )
             cand_pos[0] = 0
             expansions = 0
@@ -111,6 +119,7 @@ def greedy_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, 
                         excluded,
                         m,
                         threshold,
+                        fill,
                         cand_idx[depth],
                         cand_prob[depth],
                     )
@@ -130,7 +139,7 @@ def greedy_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, 
 
 
 @njit(cache=True)
-def exact_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, m, threshold):
+def exact_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, m, threshold, fill):
     """Shortest-path variant: score (1 + d(c)) / a_sc for each first candidate c, d by breadth-first search.
 
     Edges i -> j are the candidates of i with the states of ``excluded_in`` and ``start`` excluded; d(c) is
@@ -147,19 +156,19 @@ def exact_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, m
     for i in range(n_states):
         if excluded[i] or is_final[i]:
             continue
-        adj_n[i] = candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, adj[i], prob)
+        adj_n[i] = candidates(i, transmat, order_prob, order_dist, excluded, m, threshold, fill, adj[i], prob)
         for q in range(adj_n[i]):
             indeg[adj[i, q] + 1] += 1
     # reverse adjacency in CSR form
     for i in range(n_states):
         indeg[i + 1] += indeg[i]
     rev = np.empty(indeg[n_states], np.int64)
-    fill = indeg[:n_states].copy()
+    slot = indeg[:n_states].copy()
     for i in range(n_states):
         for q in range(adj_n[i]):
             j = adj[i, q]
-            rev[fill[j]] = i
-            fill[j] += 1
+            rev[slot[j]] = i
+            slot[j] += 1
     dist = np.full(n_states, -1, np.int64)
     queue = np.empty(n_states, np.int64)
     head = 0
@@ -181,7 +190,7 @@ def exact_plan(start, transmat, order_prob, order_dist, is_final, excluded_in, m
     first_idx = np.empty(m, np.int64)
     first_prob = np.empty(m, np.float64)
     n_first = candidates(
-        start, transmat, order_prob, order_dist, excluded, m, threshold, first_idx, first_prob
+        start, transmat, order_prob, order_dist, excluded, m, threshold, fill, first_idx, first_prob
     )
     best = -1
     best_score = np.inf

@@ -94,6 +94,10 @@ class PathPlanner:
         absolute value of each variable over the means (the normalisation of Eq. 1 applied to the states).
     max_expansions : int
         Bound of the greedy depth-first search per first candidate.
+    fill : {"always", "dead_end"}
+        Criterion 5 as the paper states it (fill every state's candidates up to M with nearest states,
+        Eq. 8), or only where no transition above the threshold is left (beyond the paper: with many
+        states, M is large and fillers of probability 0.001 (M - k) outbid the learned transitions).
     """
 
     def __init__(
@@ -108,9 +112,14 @@ class PathPlanner:
         n_history: int | None = None,
         distance_scale: np.ndarray | None = None,
         max_expansions: int = 2_000,
+        fill: Literal["always", "dead_end"] = "always",
     ) -> None:
         if method not in ("greedy", "exact"):
             raise ValueError(f"method must be 'greedy' or 'exact', got {method!r}")
+        if fill not in ("always", "dead_end"):
+            raise ValueError(f"fill must be 'always' or 'dead_end', got {fill!r}")
+        self.fill = fill
+        self._fill_code = 0 if fill == "always" else 1
         transmat = np.ascontiguousarray(model.transmat_, dtype=np.float64)
         means = np.ascontiguousarray(model.means_, dtype=np.float64)
         covs = np.asarray(model.covariances_, dtype=np.float64)
@@ -228,6 +237,7 @@ class PathPlanner:
                 excluded,
                 self.m,
                 self.threshold,
+                self._fill_code,
                 self.max_expansions,
             )
         else:
@@ -240,6 +250,7 @@ class PathPlanner:
                 excluded,
                 self.m,
                 self.threshold,
+                self._fill_code,
             )
         if best < 0:
             return PlanDecision(current=current, next=current, score=np.inf, length=0)

@@ -9,14 +9,16 @@ from pathlib import Path
 
 import typer
 
+from netlfd.studies.cli import insertion
+from netlfd.studies.letter_cli import letter
+from netlfd.teleop.cli import teleop_app
+
 app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: learning in-contact skills")
 study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")
 app.add_typer(study_app, name="study")
-study_app.command("insertion")(__import__("netlfd.studies.cli", fromlist=["insertion"]).insertion)
-study_app.command("letter")(__import__("netlfd.studies.letter_cli", fromlist=["letter"]).letter)
-from netlfd.teleop.cli import teleop_app  # noqa: E402
-
 app.add_typer(teleop_app, name="teleop")
+study_app.command("insertion")(insertion)
+study_app.command("letter")(letter)
 
 
 @app.command()

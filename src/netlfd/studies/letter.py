@@ -1005,7 +1005,17 @@ def write_report(
             for d, v in exp["demo_error_by_delay"].items():
                 lines.append(f"| {d} | {v['position_rmse_cm']:.3f} | {v['force_rmse_n']:.3f} |")
         lines.append("")
-    lines += ["## Where the simulation does and does not reproduce the paper", ""]
+    lines += ["## Numbers of states chosen by the weighted BIC", ""]
+    for experiment in analysis:
+        for kind in ("n_states_motion", "n_states_force"):
+            chosen = [r[kind] for r in rows if r["experiment"] == experiment and r[kind] != ""]
+            counts = {int(k): chosen.count(k) for k in sorted(set(chosen))}
+            lines.append(
+                f"- {experiment}, {kind.removeprefix('n_states_')} model: "
+                + ", ".join(f"{k} states x{n}" for k, n in counts.items())
+                + f" (candidates {cfg.n_states})"
+            )
+    lines += ["", "## Where the simulation does and does not reproduce the paper", ""]
     lines += _verdict(analysis)
     lines += ["", "## Figures", ""]
     lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in figures]
@@ -1036,8 +1046,11 @@ def _verdict(analysis: dict) -> list[str]:
             anova_sig = entry.get("anova", {}).get("pvalue", 1.0) < 0.05
             if best_v <= 0:
                 verdict = "not reproduced: no weight metric beats No-Weight on average"
-            elif best_v < paper / 3 or not sig_nw:
-                verdict = "not reproduced as a significant effect"
+            elif not sig_nw:
+                verdict = (
+                    f"same direction, {best_v / paper:.0%} of the paper's size, but no weight metric is "
+                    "significantly better than No-Weight: not reproduced as a significant effect"
+                )
             else:
                 verdict = "reproduced in direction and significance"
             lines.append(

@@ -26,6 +26,15 @@ def box(center, half, cls: str = "fixture", euler=None, name: str | None = None)
     return f'<geom{nm} class="{cls}" type="box" pos="{vec(center)}" size="{vec(half)}"{extra}/>'
 
 
+def oriented_box(center, half, rot: np.ndarray, cls: str = "fixture") -> str:
+    """A box geom with its axes the columns of ``rot`` (3, 3), centre and half-sizes in m."""
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, dtype=float).ravel())
+    return f'<geom class="{cls}" type="box" pos="{vec(center)}" size="{vec(half)}" quat="{vec(q)}"/>'
+
+
 def box_between(lo, hi, cls: str = "fixture", name: str | None = None) -> str:
     """An axis-aligned box geom between two corners (m)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)

@@ -35,7 +35,8 @@ class GearParams(InsertionParams):
     n_splines : int
         Number of splines (the gear has as many slots), evenly spaced.
     phase_range_deg : float
-        Half-width of the uniform spline phase relative to the gear slots at the bottleneck.
+        Half-width of the uniform spline phase relative to the gear slots at the bottleneck: how far the
+        mating part is turned between placements (45 = uniform over the whole period of 4 splines).
     collar_height, spline_length, shaft_lead : float
         Collar height (gear seat), length of the splines above the collar, round shaft above the splines.
     gear_half_size, gear_height : float
@@ -50,7 +51,7 @@ class GearParams(InsertionParams):
     spline_half_width: float = 0.0015
     spline_radius: float = 0.012
     n_splines: int = 4
-    phase_range_deg: float = 45.0
+    phase_range_deg: float = 20.0
     collar_height: float = 0.005
     spline_length: float = 0.018
     shaft_lead: float = 0.010

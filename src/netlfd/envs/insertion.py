@@ -47,6 +47,9 @@ class InsertionParams:
         Half-width of the uniform yaw perturbation of the object per ``pose_seed``, deg.
     bottleneck_pos_std : float
         Standard deviation of the coarse-stage position error of the bottleneck pose (x, y per axis), m.
+        It acts on demonstrations and trials alike, so replayed key points miss the part by about
+        sqrt(2) times this; with the tasks' 0.5 mm clearances per side, 1 mm makes pose-only replay fail
+        most of the time.
     bottleneck_yaw_std_deg : float
         Standard deviation of the coarse-stage yaw error of the bottleneck pose, deg.
     bottleneck_clearance : float
@@ -75,7 +78,7 @@ class InsertionParams:
     table_height: float = 0.15
     pose_range_xy: float = 0.04
     pose_range_yaw_deg: float = 15.0
-    bottleneck_pos_std: float = 0.001
+    bottleneck_pos_std: float = 0.0005
     bottleneck_yaw_std_deg: float = 1.0
     bottleneck_clearance: float = 0.015
     bottleneck_tool_yaw_deg: float = 0.0

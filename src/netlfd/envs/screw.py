@@ -3,10 +3,10 @@
 Object frame (z up, origin on the table top): a fixed block holding the screw, whose head sits in a
 counterbore. The screw body has a slide and a hinge joint about z, coupled by an equality constraint
 (advance = pitch x turns / 2 pi, a right-hand thread: turning clockwise seen from above drives it down) and
-dry friction on the hinge. The head's cross slot is narrower than the bit's rounded blades, so the bit only
-sits in the slot edges and cams out under torque unless it is pressed down. The slot's phase is random per
-pose. The needed advance takes two quarter-turn strokes; the bit is lifted and turned back in between, as a
-person does with a screwdriver.
+dry friction on the hinge. The head's cross recess is made of V grooves: a pressed bit centres itself in
+them, and under torque its rounded blades ride up the groove faces (cam-out) unless it is pressed down. The
+slot's phase is random per pose. The needed advance takes two quarter-turn strokes; the bit is lifted and
+turned back in between, as a person does with a screwdriver.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from netlfd.envs._mjcf import box_between, pedestal, pose_attrs
+from netlfd.envs._mjcf import box_between, oriented_box, pedestal, pose_attrs
 from netlfd.envs.insertion import InsertionEnv, InsertionParams
 
 
@@ -33,14 +33,14 @@ class ScrewParams(InsertionParams):
         Dry friction torque of the thread (hinge), N m.
     head_radius, head_height : float
         Half-width of the square head and its height above the block at the start.
-    slot_half_width : float
-        Half-width of the cross slot (smaller than the bit radius: the bit rests on the edges).
+    groove_depth : float
+        Depth (= half-width at the top) of each 90 deg V groove of the cross recess.
     counterbore_gap : float
-        Gap between the head and the fixed counterbore around it (smaller than the bit's diameter).
+        Gap between the head and the fixed counterbore around it (smaller than the bit's diameter). The
+        bit's blades reach over the head to 0.5 mm from the counterbore wall, which guides a bit that
+        lines up with the slot onto the screw axis.
     bit_radius, bit_half_length : float
         Radius and half-length of each of the bit's two crossed rounded blades.
-    pilot_radius, pilot_protrusion : float
-        Radius of the ball pilot at the bit's centre and how far it reaches below the blades.
     phase_range_deg : float
         Half-width of the uniform slot phase relative to the bit at the bottleneck.
     push_force : float
@@ -54,12 +54,10 @@ class ScrewParams(InsertionParams):
     thread_friction: float = 0.05
     head_radius: float = 0.006
     head_height: float = 0.004
-    slot_half_width: float = 0.0012
+    groove_depth: float = 0.002
     counterbore_gap: float = 0.0015
     bit_radius: float = 0.0015
-    bit_half_length: float = 0.004
-    pilot_radius: float = 0.002
-    pilot_protrusion: float = 0.0005
+    bit_half_length: float = 0.0055
     phase_range_deg: float = 45.0
     push_force: float = 12.0
     bottleneck_tool_yaw_deg: float = 60.0
@@ -89,17 +87,13 @@ class ScrewEnv(InsertionEnv):
     def _tool_xml(self):
         p = self.params
         tcp_z = 0.07 + 0.06
-        # A ball pilot at the bit's centre, a little below the blades, centres the bit in the cross.
-        rp = p.pilot_radius
-        zc = tcp_z - p.pilot_protrusion - p.bit_radius
+        zc = tcp_z - p.bit_radius
         r, L = p.bit_radius, p.bit_half_length
         geoms = [
             f'<geom class="fixture" type="cylinder" fromto="0 0 0.07 0 0 {zc:.6g}" size="0.003"/>',
             f'<geom class="fixture" type="capsule" fromto="{-L} 0 {zc:.6g} {L} 0 {zc:.6g}" size="{r}" '
             'friction="0.3 0.005 0.0001"/>',
             f'<geom class="fixture" type="capsule" fromto="0 {-L} {zc:.6g} 0 {L} {zc:.6g}" size="{r}" '
-            'friction="0.3 0.005 0.0001"/>',
-            f'<geom class="fixture" type="sphere" pos="0 0 {tcp_z - rp:.6g}" size="{rp}" '
             'friction="0.3 0.005 0.0001"/>',
         ]
         # The tool also touches the block (collision bit 2), which the screw head sinks into.
@@ -108,17 +102,31 @@ class ScrewEnv(InsertionEnv):
     def _world_xml(self):
         p = self.params
         base_top = self._head_base()
-        w, R, h = p.slot_half_width, p.head_radius, p.head_height
+        dv, R, h = p.groove_depth, p.head_radius, p.head_height
         head = []
         # The head is a column down to the block top, so nothing can slip under it; it sinks into the
         # block as the screw advances (collision bits: screw 4 vs block 2 never collide, the tool sees both).
         z0 = -base_top
         for sx in (-1, 1):
             for sy in (-1, 1):
-                x = sorted((sx * w, sx * R))
-                y = sorted((sy * w, sy * R))
+                x = sorted((sx * dv, sx * R))
+                y = sorted((sy * dv, sy * R))
                 head.append(box_between((x[0], y[0], z0), (x[1], y[1], h)))
-        head.append(box_between((-w, -w, z0), (w, w, h * 0.5)))
+        head.append(box_between((-dv, -dv, z0), (dv, dv, h - dv)))
+        # Each arm of the cross is a 90 deg V groove: two boxes turned 45 deg about the arm, whose faces
+        # run from the groove bottom (depth dv) to the top edge. A blade pressed in centres itself; under
+        # torque it rides up the faces (cam-out) unless pushed down.
+        t = 0.002
+        half_u = (R - dv) / 2
+        for arm in range(4):
+            ca, sa = np.cos(arm * np.pi / 2), np.sin(arm * np.pi / 2)
+            u, v = np.array([ca, sa, 0.0]), np.array([-sa, ca, 0.0])
+            for side in (-1, 1):
+                slope = (side * v + np.array([0.0, 0.0, 1.0])) / np.sqrt(2)
+                normal = (side * v - np.array([0.0, 0.0, 1.0])) / np.sqrt(2)
+                face = (dv + half_u) * u + side * (dv / 2) * v + np.array([0.0, 0.0, h - dv / 2])
+                rot = np.column_stack([u, slope, np.cross(u, slope)])
+                head.append(oriented_box(face + t * normal, (half_u, dv / np.sqrt(2), t), rot))
         head = [g.replace("/>", ' contype="4" conaffinity="1"/>') for g in head]
         coef = p.pitch / (2 * np.pi)
         c, s = np.cos(self.phase / 2), np.sin(self.phase / 2)
@@ -188,7 +196,7 @@ class ScrewEnv(InsertionEnv):
             xy = g.perception_error
             yield from g.move((xy[0], xy[1], top + 0.003), aim, speed=0.02)
             yield from g.move((xy[0], xy[1], top - 0.002), speed=0.01, until=lambda: g.lagging(2, 0.0015))
-            engaged = lambda t=top: g.tcp()[2] < t - 0.0003  # noqa: E731
+            engaged = lambda t=top: g.tcp()[2] < t - 0.0008  # noqa: E731
             k = 0
             while not engaged() and k < 400:
                 # Feel for the slot: turn the bit back and forth and circle, a little wider each time.

@@ -7,7 +7,7 @@ import pytest
 from scipy.stats import f as f_dist
 from scipy.stats import studentized_range
 
-from netlfd.studies.stats import one_way_anova, tukey_hsd
+from netlfd.studies.stats import one_way_anova, paired_wilcoxon, tukey_hsd
 
 GROUPS = {"a": [1.0, 2.0, 3.0], "b": [4.0, 5.0, 7.0], "c": [7.0, 8.0, 9.0]}
 
@@ -54,3 +54,20 @@ def test_bad_groups_are_named():
         tukey_hsd({"a": [1.0, 2.0], "b": [1.0]})
     with pytest.raises(ValueError, match="group 'a' has a non-finite value at index 1"):
         one_way_anova({"a": [1.0, np.nan], "b": [1.0, 2.0]})
+
+
+def test_wilcoxon_exact_p_by_enumeration():
+    # 5 pairs, all differences positive and distinct: W- = 0 is the most extreme of 2^5 sign patterns,
+    # so the exact two-sided p is 2 / 32.
+    a = [1.1, 2.3, 3.6, 4.0, 5.5]
+    b = [1.0, 2.1, 3.3, 3.6, 5.0]
+    res = paired_wilcoxon(a, b)
+    assert res.pvalue == pytest.approx(2 / 32)
+    assert res.statistic == 0.0 and res.n == 5
+    assert res.median_diff == pytest.approx(0.3)
+    # one negative difference of the smallest rank: W = 1, two patterns as extreme on each side
+    res = paired_wilcoxon([0.9, 2.3, 3.6, 4.0, 5.5], b)
+    assert res.statistic == 1.0
+    assert res.pvalue == pytest.approx(4 / 32)
+    with pytest.raises(ValueError, match="pair up"):
+        paired_wilcoxon([1.0, 2.0, 3.0], [1.0, 2.0])

@@ -743,6 +743,7 @@ def analyse(cfg: LetterStudyConfig, records: list[dict], rows: list[dict]) -> di
                 entry["anova"] = asdict(one_way_anova(testable))
                 entry["tukey"] = [asdict(p) | {"significant": p.significant} for p in tukey_hsd(testable)]
             if "no_weight" in groups:
+                entry["paired"] = _paired_against_no_weight(rows, experiment, measure, methods)
                 base = entry["summary"]["no_weight"]["mean"]
                 entry["improvement_pct"] = {
                     m: 100.0 * (base - entry["summary"][m]["mean"]) / base
@@ -775,6 +776,30 @@ def analyse(cfg: LetterStudyConfig, records: list[dict], rows: list[dict]) -> di
             }
         result[experiment] = exp
     return result
+
+
+def _paired_against_no_weight(rows: list[dict], experiment: str, measure: str, methods: list[str]) -> dict:
+    """Wilcoxon signed-rank test of each method against No-Weight, paired by participant."""
+    from netlfd.studies.stats import paired_wilcoxon
+
+    def by_participant(method: str) -> dict[int, float]:
+        return {
+            r["participant"]: r[measure]
+            for r in rows
+            if r["experiment"] == experiment and r["method"] == method
+        }
+
+    base = by_participant("no_weight")
+    out = {}
+    for m in methods:
+        if m == "no_weight":
+            continue
+        other = by_participant(m)
+        common = sorted(set(base) & set(other))
+        if len(common) >= 5:
+            res = paired_wilcoxon([other[p] for p in common], [base[p] for p in common])
+            out[m] = asdict(res)
+    return out
 
 
 def write_stats(out: Path, analysis: dict) -> Path:
@@ -860,7 +885,8 @@ def write_report(
         "reproduction on the simulated follower (Eq. 11: X-Y position, Z direct force control). Errors: "
         "closest-point position RMSE (cm) and force RMSE (N) against the reference letter. Paper values "
         "(18 human participants, real Touch devices) are shown for comparison only; nothing below is fitted "
-        "to them.",
+        "to them. Lowest-delay demo: the demonstration with the lowest delay itself, scored as recorded "
+        "(no learning), as the paper's 'lowest delay demo error'.",
         "",
     ]
     paper_tables = {"constant": ("Table II", PAPER_TABLE_II), "time_varying": ("Table III", PAPER_TABLE_III)}
@@ -934,6 +960,25 @@ def write_report(
                     )
                     + "."
                 )
+        lines += [
+            "",
+            "Paired by participant (Wilcoxon signed-rank against No-Weight; not in the paper): median "
+            "difference method - No-Weight, p.",
+            "",
+        ]
+        for measure, label in MEASURES.items():
+            paired = exp[measure].get("paired", {})
+            if paired:
+                lines.append(
+                    f"- {label}: "
+                    + ", ".join(
+                        f"{METHOD_TITLES[m]} {v['median_diff']:+.3f} (p {_fmt_p(v['pvalue'])})"
+                        for m, v in paired.items()
+                    )
+                    + "."
+                )
+            else:
+                lines.append(f"- {label}: fewer than 5 participants, no paired test.")
         name, paper_table = paper_tables[experiment]
         ex = next(
             (
@@ -1042,6 +1087,12 @@ def _verdict(analysis: dict) -> list[str]:
                 if "no_weight" in (p["a"], p["b"])
                 and p["significant"]
                 and ({p["a"], p["b"]} - {"no_weight"}) <= set(WEIGHT_METRICS)
+                and (p["diff"] > 0) == (p["a"] == "no_weight")  # the weighted method has the lower error
+            ]
+            paired_better = [
+                m
+                for m, v in entry.get("paired", {}).items()
+                if m in WEIGHT_METRICS and v["pvalue"] < 0.05 and v["median_diff"] < 0
             ]
             anova_sig = entry.get("anova", {}).get("pvalue", 1.0) < 0.05
             if best_v <= 0:
@@ -1049,7 +1100,8 @@ def _verdict(analysis: dict) -> list[str]:
             elif not sig_nw:
                 verdict = (
                     f"same direction, {best_v / paper:.0%} of the paper's size, but no weight metric is "
-                    "significantly better than No-Weight: not reproduced as a significant effect"
+                    "significantly better than No-Weight in Tukey's HSD: not reproduced as a significant "
+                    "effect"
                 )
             else:
                 verdict = "reproduced in direction and significance"
@@ -1057,6 +1109,9 @@ def _verdict(analysis: dict) -> list[str]:
                 f"- {title}, {label}: best weight metric {METHOD_TITLES[best_m]} {best_v:+.0f} % vs "
                 f"No-Weight (paper up to {paper:.0f} %); ANOVA "
                 f"{'significant' if anova_sig else 'not significant'} at 5 %; "
-                f"{len(sig_nw)} weight metric(s) significantly different from No-Weight (Tukey) -> {verdict}."
+                f"{len(sig_nw)} weight metric(s) significantly better than No-Weight (Tukey) -> {verdict}. "
+                f"Paired by participant (Wilcoxon), {len(paired_better)} of {len(imps)} weight metrics are "
+                "significantly better than No-Weight"
+                + (f" ({', '.join(METHOD_TITLES[m] for m in paired_better)})." if paired_better else ".")
             )
     return lines

@@ -1,6 +1,7 @@
-"""Statistics of the studies: one-way ANOVA and Tukey's honestly significant difference.
+"""Statistics of the studies: one-way ANOVA, Tukey's honestly significant difference, paired Wilcoxon.
 
-Thin, checked wrappers of :func:`scipy.stats.f_oneway` and :func:`scipy.stats.tukey_hsd` that take named
+Thin, checked wrappers of :func:`scipy.stats.f_oneway`, :func:`scipy.stats.tukey_hsd` and
+:func:`scipy.stats.wilcoxon` that take named
 groups and return plain records for reports and CSV files.
 """
 
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-__all__ = ["AnovaResult", "TukeyPair", "one_way_anova", "tukey_hsd"]
+__all__ = ["AnovaResult", "PairedResult", "TukeyPair", "one_way_anova", "paired_wilcoxon", "tukey_hsd"]
 
 
 @dataclass(frozen=True)
@@ -112,3 +113,29 @@ def tukey_hsd(groups: Mapping[str, Sequence[float]], confidence: float = 0.95) -
         for i in range(len(names))
         for j in range(i + 1, len(names))
     ]
+
+
+@dataclass(frozen=True)
+class PairedResult:
+    """Wilcoxon signed-rank test of paired samples: ``median_diff = median(a - b)``."""
+
+    statistic: float
+    pvalue: float
+    median_diff: float
+    n: int
+
+
+def paired_wilcoxon(a: Sequence[float], b: Sequence[float]) -> PairedResult:
+    """Two-sided Wilcoxon signed-rank test of ``a`` against ``b`` paired by index
+    (:func:`scipy.stats.wilcoxon`; exact distribution for small samples without ties).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n,)
+        Paired observations (e.g. two methods on the same participants), n >= 2.
+    """
+    _, (x, y) = _groups({"a": a, "b": b})
+    if x.size != y.size:
+        raise ValueError(f"paired_wilcoxon: a has {x.size} values, b has {y.size}; they must pair up")
+    res = stats.wilcoxon(x, y)
+    return PairedResult(float(res.statistic), float(res.pvalue), float(np.median(x - y)), int(x.size))

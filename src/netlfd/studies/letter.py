@@ -583,7 +583,8 @@ def run_unit(unit: dict, out: str, config: dict) -> dict:
     """
     from threadpoolctl import threadpool_limits
 
-    # k-means on a few hundred samples: threads only add overhead (about 10x slower on 2 cores)
+    # k-means and BLAS on a few hundred samples gain nothing from threads; under joblib's process workers
+    # their thread pools would only oversubscribe the cores
     with threadpool_limits(limits=1):
         return _run_unit(unit, Path(out), LetterStudyConfig(**config))
 

@@ -68,13 +68,14 @@ def plot_example(axes, path: Path, task, titles: dict) -> None:
 def plot_force_profiles(ax, path: Path, task, titles: dict) -> None:
     """Normal force against letter progress (closest letter point) of the demonstrations and reproductions."""
     with h5py.File(path, "r") as f:
-        curves = {k: f["demos"][k][()] for k in f["demos"]}
-        curves.update({titles.get(k, k): f["reproductions"][k][()] for k in f["reproductions"]})
+        demos = {k: f["demos"][k][()] for k in f["demos"]}
+        reps = {titles.get(k, k): f["reproductions"][k][()] for k in f["reproductions"]}
     s = np.linspace(0, 1, 200)
     ax.plot(s, task.force(s), color="0.5", lw=3, alpha=0.6, label="reference")
-    for label, c in curves.items():
-        on = c[:, 2] > task.f_deposit
-        ax.plot(task.nearest_progress(c[on, :2]), c[on, 2], lw=0.7, label=label)
+    for curves, style in ((demos, {"lw": 0.5, "alpha": 0.45, "ls": "--"}), (reps, {"lw": 1.3})):
+        for label, c in curves.items():
+            on = c[:, 2] > task.f_deposit
+            ax.plot(task.nearest_progress(c[on, :2]), c[on, 2], label=label, **style)
     ax.set_xlabel("letter progress s")
     ax.set_ylabel("normal force (N)")
     ax.legend(fontsize=6, ncol=2)

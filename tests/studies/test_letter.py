@@ -6,6 +6,7 @@ import csv
 
 import numpy as np
 import pytest
+from scipy.stats import f_oneway
 from typer.testing import CliRunner
 
 from netlfd.cli import app
@@ -125,6 +126,13 @@ def test_cli_quick_writes_results_and_resumes(tmp_path):
         assert text in report, text
     stats = list(csv.DictReader(open(out / "stats.csv")))
     assert {s["test"] for s in stats} == {"summary", "anova", "tukey"}
+    # the ANOVA rows are those of scipy on the per-participant rows of results.csv
+    for s in (s for s in stats if s["test"] == "anova"):
+        groups = {}
+        for r in rows:
+            if r["experiment"] == s["experiment"]:
+                groups.setdefault(r["method"], []).append(float(r[s["measure"]]))
+        assert float(s["statistic"]) == pytest.approx(f_oneway(*groups.values()).statistic, rel=1e-9)
     for name in ("boxplots_constant", "boxplots_time_varying", "example_constant", "demo_scatter"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 5000
     assert (out / "trajectories" / "p01_time_varying.h5").exists()

@@ -21,7 +21,9 @@ parameter dataclass extending :class:`InsertionParams`:
     -> Observation`` with ``target`` the TCP pose (x, y, z, r_x, r_y, r_z) in the bottleneck frame (m; rad,
     extrinsic xyz Euler angles; a (9,) state mean is accepted, its force part ignored) and ``wrench``
     (force N [, torque N m], shape (3,) or (6,)) in bottleneck axes, added to the impedance force; one step
-    is one decision period, 10 ms = 10 control ticks. ``success()`` judged from the object state;
+    is one decision period, 10 ms = 10 control ticks; a far target is approached at most at
+    ``max_target_speed`` / ``max_target_angular_speed`` (0.1 m/s, 1.5 rad/s; None: at once).
+    ``success()`` judged from the object state, ``progress()`` the quantities it judges (depth, turn, ...);
     ``time_limit_s``, ``timed_out()``, ``time``, ``decision_dt``; ``bottleneck_pose`` (4x4 world pose of the
     TCP at reset = the bottleneck frame; its z axis is the tool axis, pointing down into the object, so
     pushing in is +z and the contact force of a blocked push is -z).

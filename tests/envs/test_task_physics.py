@@ -67,3 +67,26 @@ def _screw_stroke(push: float) -> float:
 def test_screw_turns_only_when_pressed():
     assert _screw_stroke(0.0) < 0.0002
     assert _screw_stroke(12.0) > 0.001
+
+
+def test_socket_and_lock_are_movable_and_follow_the_inserted_tool():
+    for name, joint, depth, push in (("plug", "socket_x", 0.034, 30.0), ("key", "lock_x", 0.028, 20.0)):
+        env = make_insertion_task(name)
+        env.reset()
+        _push_straight(env, depth, wrench=np.array([0.0, 0.0, push]))
+        start = env.data.qpos[env.model.joint(joint).qposadr[0]]
+        # Bottleneck x is the object's x at the nominal pose: drag the inserted tool 6 mm sideways.
+        for k in range(100):
+            env.step(np.array([min(0.006, 0.0001 * k), 0.0, depth, 0.0, 0.0, 0.0]), np.array([0, 0, push]))
+        moved = env.data.qpos[env.model.joint(joint).qposadr[0]] - start
+        assert moved > 0.003, name
+        assert env.progress()["offset"] < 0.001, name
+
+
+def test_rollouts_are_reproducible():
+    def run():
+        env = make_insertion_task("key", pose_seed=11)
+        env.reset()
+        return np.array([env.step(np.array([0.0, 0.0, 0.0001 * k, 0, 0, 0])).d for k in range(100)])
+
+    np.testing.assert_array_equal(run(), run())

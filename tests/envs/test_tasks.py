@@ -62,10 +62,9 @@ def test_replaying_the_bottleneck_pose_moved_straight_down_without_care_fails(na
     for k in range(300):
         env.step(np.array([0.0, 0.0, min(depth, 0.0002 * k), 0.0, 0.0, 0.0]))
     if name == "gear":
-        # The straight push only works when the splines happen to line up (phase near 0).
-        assert env.success() == (abs(env.phase) < np.deg2rad(2.0))
-    else:
-        assert not env.success()
+        # A straight push could only work where the splines happen to line up; not at this pose.
+        assert abs(env.phase) > np.deg2rad(7.0)
+    assert not env.success()
 
 
 def test_pose_seed_moves_the_object_and_is_reproducible():

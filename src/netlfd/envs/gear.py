@@ -47,7 +47,7 @@ class GearParams(InsertionParams):
 
     shaft_radius: float = 0.008
     clearance: float = 0.0003
-    spline_clearance: float = 0.00075
+    spline_clearance: float = 0.001
     spline_half_width: float = 0.0015
     spline_radius: float = 0.012
     n_splines: int = 4

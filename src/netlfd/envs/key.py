@@ -39,7 +39,7 @@ class KeyParams(InsertionParams):
     lock_friction, lock_travel : float
         Dry friction (N) and travel (m) of the lock's sliding on the table.
     turn_deg : float
-        Core angle that counts as turned.
+        Core angle that counts as turned (where the cam has withdrawn the bolt); the core stops at 90 deg.
     inserted_depth : float
         Blade depth in the slot that counts as inserted.
     push_force : float
@@ -60,7 +60,7 @@ class KeyParams(InsertionParams):
     core_friction: float = 0.1
     lock_friction: float = 4.0
     lock_travel: float = 0.015
-    turn_deg: float = 80.0
+    turn_deg: float = 70.0
     inserted_depth: float = 0.012
     push_force: float = 20.0
     time_limit_s: float = 30.0
@@ -206,7 +206,7 @@ class KeyEnv(InsertionEnv):
         # The hand is where the key went, a little further in, while the person regrips for the turn.
         g.pos[2] = g.tcp()[2] - 0.001
         yield from g.hold(g.rng.uniform(0.1, 0.4), wrench=push * 0.25)
-        turned = lambda: self.core_angle() >= np.deg2rad(p.turn_deg + 5.0)  # noqa: E731
+        turned = lambda: self.core_angle() >= np.deg2rad(88.0)  # noqa: E731
         yield from g.move(
             g.pos, g.yaw + np.deg2rad(95.0), ang_speed=np.deg2rad(40), wrench=push * 0.25, until=turned
         )

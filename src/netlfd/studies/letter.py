@@ -1108,7 +1108,9 @@ def _verdict(analysis: dict) -> list[str]:
                     "effect"
                 )
             else:
-                verdict = "reproduced in direction and significance"
+                verdict = (
+                    f"reproduced in direction and significance, at {best_v / paper:.0%} of the paper's size"
+                )
             lines.append(
                 f"- {title}, {label}: best weight metric {METHOD_TITLES[best_m]} {best_v:+.0f} % vs "
                 f"No-Weight (paper up to {paper:.0f} %); ANOVA "

@@ -15,7 +15,7 @@ from collections.abc import Callable, Generator
 
 import numpy as np
 
-from netlfd.envs.insertion import InsertionEnv, Observation
+from netlfd.envs.insertion import InsertionEnv
 
 #: One yielded command of a script: target pose (6,) in the bottleneck frame and an optional wrench (3,) or
 # None.
@@ -75,11 +75,6 @@ class HumanGuide:
     def relook(self) -> None:
         """Look again, closer, after a failed attempt: a new perception error of half the spread."""
         self.perception_error = self.rng.normal(0.0, self.perception_std / 2, 2)
-
-    @property
-    def obs(self) -> Observation:
-        """The latest observation."""
-        return self.env.last_observation
 
     def tcp(self) -> np.ndarray:
         """Current TCP position in the object frame, m, shape (3,)."""

@@ -10,7 +10,7 @@ parameter dataclass extending :class:`InsertionParams`:
 - ``"key"`` (:class:`KeyParams`): a key into a slot at a random angle (align, push in), then a 90 deg turn of
   the core (counter-clockwise seen from above); movable lock.
 - ``"screw"`` (:class:`ScrewParams`): a cross-slotted screw on a coupled screw joint; press and turn clockwise
-  (two quarter-turn strokes); fixed.
+  (a quarter turn, 2 mm); fixed.
 
 ``make_insertion_task(name, pose_seed=None, params=None) -> InsertionEnv``
     ``pose_seed`` draws the object pose (position and yaw on the table), the task's variation (phase, slot

@@ -5,8 +5,9 @@ counterbore. The screw body has a slide and a hinge joint about z, coupled by an
 (advance = pitch x turns / 2 pi, a right-hand thread: turning clockwise seen from above drives it down) and
 dry friction on the hinge. The head's cross recess is made of V grooves: a pressed bit centres itself in
 them, and under torque its rounded blades ride up the groove faces (cam-out) unless it is pressed down. The
-slot's phase is random per pose. The needed advance takes two quarter-turn strokes; the bit is lifted and
-turned back in between, as a person does with a screwdriver.
+slot's phase is random per pose. The needed advance (2 mm at 8 mm per turn) is a quarter turn; when the bit
+slips and one stroke is not enough, the demonstrator lifts it, turns back and re-seats it, as a person does
+with a screwdriver.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ class ScrewParams(InsertionParams):
     """
 
     pitch: float = 0.008
-    advance: float = 0.0035
+    advance: float = 0.002
     thread_friction: float = 0.05
     head_radius: float = 0.006
     head_height: float = 0.004

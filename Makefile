@@ -21,8 +21,9 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
+# One BLAS thread: ours and the reference are measured alike, and a loaded second core does not skew ratios.
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -43,15 +43,17 @@ class Monitor:
 
 
 class EmissionStats:
-    """Weighted sufficient statistics of Gaussian emissions, centred on reference points.
+    """Weighted sufficient statistics of Gaussian emissions, centred on one reference point.
 
-    Centring on the previous means keeps the covariance update accurate when the data lie far from the
-    origin (it avoids subtracting two large second moments).
+    Centring on the mean of the previous state means keeps the covariance update accurate when the data
+    lie far from the origin (it avoids subtracting two large second moments), while every statistic stays
+    one matrix product over the samples.
     """
 
-    def __init__(self, centres: np.ndarray, diag: bool) -> None:
-        n_states, n_features = centres.shape
-        self.centres = centres
+    def __init__(self, means: np.ndarray, diag: bool) -> None:
+        n_states, n_features = means.shape
+        self.centre = means.mean(axis=0)
+        self.centres = np.broadcast_to(self.centre, means.shape)
         self.diag = diag
         self.mass = np.zeros(n_states)
         self.first = np.zeros((n_states, n_features))
@@ -61,15 +63,15 @@ class EmissionStats:
 
     def add(self, X: np.ndarray, resp: np.ndarray) -> None:
         """Add samples ``X (T, D)`` with weighted responsibilities ``resp (T, K)`` (``w_t * gamma_t``)."""
+        centred = X - self.centre
         self.mass += resp.sum(axis=0)
-        for k in range(self.centres.shape[0]):
-            centred = X - self.centres[k]
-            weighted = centred * resp[:, k : k + 1]
-            self.first[k] += weighted.sum(axis=0)
-            if self.diag:
-                self.second[k] += (weighted * centred).sum(axis=0)
-            else:
-                self.second[k] += weighted.T @ centred
+        self.first += resp.T @ centred
+        if self.diag:
+            self.second += resp.T @ np.square(centred)
+        else:
+            n_samples, n_features = centred.shape
+            outer = (centred[:, :, None] * centred[:, None, :]).reshape(n_samples, -1)
+            self.second += (resp.T @ outer).reshape(-1, n_features, n_features)
 
 
 class GaussianEmissionModel(BaseEstimator):

@@ -53,11 +53,13 @@ def log_density(X: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> np
     X = np.asarray(X, dtype=np.float64)
     chol = cholesky(covariances)
     n_features = X.shape[1]
-    # Whitening with the inverse factor turns the Mahalanobis distance into one batched matmul.
-    inv_chol = np.linalg.inv(chol)
-    diff = X[None, :, :] - means[:, None, :]
-    white = diff @ inv_chol.transpose(0, 2, 1)
-    maha = np.einsum("ktd,ktd->tk", white, white)
+    # Whitening with the inverse factors of all states is one (T, D) x (D, K*D) product.
+    whiten = np.linalg.inv(chol).transpose(0, 2, 1)  # (K, D, D), x @ whiten[k] = L_k^-1 x
+    n_states = means.shape[0]
+    white = X @ whiten.transpose(1, 0, 2).reshape(n_features, n_states * n_features)
+    white -= np.einsum("kd,kde->ke", means, whiten).reshape(1, -1)
+    white = white.reshape(len(X), n_states, n_features)
+    maha = np.einsum("tkd,tkd->tk", white, white)  # faster than square + sum over a short last axis
     log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
     return -0.5 * (n_features * _LOG_2PI + log_det[None, :] + maha)
 

@@ -153,18 +153,25 @@ class GaussianHMM(GaussianEmissionModel):
             "trans": np.zeros((k, k)),
             "emission": EmissionStats(self.means_.copy(), self.covariance_type == "diag"),
         }
+        # Demonstrations with zero weight contribute nothing to Q_w: leave them out of the E-step. The
+        # others go through the emission densities and the statistics as one stacked array each.
+        active = [m for m, w in enumerate(weights) if w.any()]
+        X = np.concatenate([seqs[m] for m in active])
+        bounds = np.cumsum([0] + [len(seqs[m]) for m in active])
+        log_b = self._log_emission(X)
+        resp = np.empty_like(log_b)
         objective = 0.0
-        for m, (x, w) in enumerate(zip(seqs, weights, strict=True)):
-            if not w.any():  # contributes nothing to Q_w: skip its forward-backward
-                continue
-            log_lik, post, xi = self._forward_backward(self._log_emission(x), w[:-1] * w[1:])
+        for m, start, stop in zip(active, bounds[:-1], bounds[1:], strict=True):
+            w = weights[m]
+            log_lik, post, xi = self._forward_backward(log_b[start:stop], w[:-1] * w[1:])
             if not np.isfinite(log_lik):
                 raise FloatingPointError(f"demonstration {m} has zero likelihood under the model")
             objective += w.mean() * log_lik
             stats["start"] += w[0] * post[0]
             stats["start_mass"] += w[0]
             stats["trans"] += xi
-            stats["emission"].add(x, post * w[:, None])
+            resp[start:stop] = post * w[:, None]
+        stats["emission"].add(X, resp)
         return objective, stats
 
     def _m_step(self, stats: dict) -> None:

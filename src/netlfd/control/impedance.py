@@ -193,9 +193,10 @@ class CartesianImpedanceController:
     damping_ratio : float
         Damping ratio zeta of every Cartesian axis.
     damping : {"mass", "unit"}
-        ``"mass"``: D_ii = 2 zeta sqrt(k_ii Lambda_ii) with the task-space inertia
-        Lambda = (J M^-1 J^T)^-1 and the secant stiffness k_ii = |F_i / e_i| of the current error (critical
-        damping of each axis);
+        ``"mass"``: D_ii = 2 zeta sqrt(k_ii m_i) with m_i = 1 / (J M^-1 J^T)_ii, the apparent mass of the
+        arm along Cartesian axis i (what a force along that axis alone accelerates; at most Lambda_ii of
+        Lambda = (J M^-1 J^T)^-1), and the secant stiffness k_ii = |F_i / e_i| of the current error
+        (critical damping of each axis);
         ``"unit"``: Mayr's rule D_ii = 2 zeta sqrt(K_ii), critical only for a unit mass.
     nullspace_stiffness : float
         K_ns of the joint spring towards the rest posture, N m/rad; its damping is 2 sqrt(K_ns).

@@ -37,13 +37,36 @@ parameter dataclass extending :class:`InsertionParams`:
     perception errors, tremor, pauses, search motions when blocked), each ending with the task done.
 """
 
-from netlfd.envs.demonstrator import HumanGuide, demonstrate, run_script
-from netlfd.envs.gear import GearEnv, GearParams
-from netlfd.envs.insertion import InsertionEnv, InsertionParams, Observation
-from netlfd.envs.key import KeyEnv, KeyParams
-from netlfd.envs.plug import PlugEnv, PlugParams
-from netlfd.envs.screw import ScrewEnv, ScrewParams
-from netlfd.envs.tasks import TASKS, make_insertion_task
+import importlib
+
+# Names resolve on first use, so that `netlfd.envs.writing` (the teleoperation VE) does not load MuJoCo.
+_WHERE = {
+    "HumanGuide": "demonstrator",
+    "demonstrate": "demonstrator",
+    "run_script": "demonstrator",
+    "GearEnv": "gear",
+    "GearParams": "gear",
+    "InsertionEnv": "insertion",
+    "InsertionParams": "insertion",
+    "Observation": "insertion",
+    "KeyEnv": "key",
+    "KeyParams": "key",
+    "PlugEnv": "plug",
+    "PlugParams": "plug",
+    "ScrewEnv": "screw",
+    "ScrewParams": "screw",
+    "TASKS": "tasks",
+    "make_insertion_task": "tasks",
+}
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f"netlfd.envs.{_WHERE[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'netlfd.envs' has no attribute {name!r}")
+
 
 __all__ = [
     "TASKS",

@@ -13,13 +13,14 @@ import numpy as np  # noqa: E402
 from netlfd.plots.gaussians import draw_ellipses  # noqa: E402
 
 
-def plot_lasa(path: Path, clean: list, degraded: np.ndarray, models: dict, reproductions: dict) -> None:
+def plot_lasa(path: Path, clean: list, degraded: list, models: dict, reproductions: dict) -> None:
     """Demonstrations, the states of each model (position marginals) and the reproductions."""
     fig, axes = plt.subplots(1, len(models), figsize=(5 * len(models), 4.5), sharex=True, sharey=True)
     for ax, (name, model) in zip(np.atleast_1d(axes), models.items(), strict=True):
         for demo in clean:
             ax.plot(demo[:, 0], demo[:, 1], color="0.7", lw=1)
-        ax.plot(degraded[:, 0], degraded[:, 1], color="tab:red", lw=1, label="degraded demo")
+        for k, demo in enumerate(degraded):
+            ax.plot(demo[:, 0], demo[:, 1], color="tab:red", lw=1, label="degraded demos" if k == 0 else None)
         draw_ellipses(ax, model.means_[:, :2], model.covariances_[:, :2, :2], color="tab:blue")
         ax.plot(*reproductions[name].T, color="k", lw=2, label="GMR reproduction")
         ax.set_title(f"{name} HSMM ({model.n_states} states)")

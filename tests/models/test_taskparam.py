@@ -226,3 +226,10 @@ def test_bad_input_names_demonstration_and_frame():
     model = TPHSMM(n_states=2, n_iter=3).fit(X, F)
     with pytest.raises(ValueError, match="got 1 frames, the model has 2"):
         model.to_global(F[0][:1])
+
+
+def test_missing_frames_are_named():
+    from netlfd.models import TPHSMM
+
+    with pytest.raises(ValueError, match="frames must be one list of frames per demonstration"):
+        TPHSMM(2).fit([np.zeros((10, 2))], None)

@@ -162,6 +162,8 @@ def check_frames(frames, n_demos: int, dim: int, lengths: Sequence[int] | None =
     ValueError
         Naming the demonstration and frame at fault.
     """
+    if frames is None or isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
+        raise ValueError(f"frames must be one list of frames per demonstration, got {type(frames).__name__}")
     if n_demos == 1 and len(frames) and _is_frame(frames[0]):
         frames = [frames]
     if len(frames) != n_demos:

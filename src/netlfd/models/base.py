@@ -16,6 +16,11 @@ COVARIANCE_TYPES = ("full", "diag")
 INITS = ("kmeans", "kbins", "random")
 
 
+def nearest(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Index of the nearest centre (Euclidean) of each row of ``X (T, D)``, for ``centres (K, D)``."""
+    return ((X[:, None, :] - centres[None]) ** 2).sum(axis=2).argmin(axis=1)
+
+
 @dataclass
 class Monitor:
     """Objective per EM iteration and whether the tolerance was reached.
@@ -133,6 +138,12 @@ class GaussianEmissionModel(BaseEstimator):
         (x,) = self._check_fitted_input([X])
         return self._log_emission(x)
 
+    def _sample_emissions(self, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """One draw from the Gaussian of each entry of ``states (n,)``, shape ``(n, D)``."""
+        chol = np.linalg.cholesky(self.covariances_)
+        noise = rng.standard_normal((len(states), self.means_.shape[1]))
+        return self.means_[states] + np.einsum("nij,nj->ni", chol[states], noise)
+
     def _regularised(self, covariances: np.ndarray) -> np.ndarray:
         out = covariances + self.reg_covar * np.eye(covariances.shape[-1])
         return 0.5 * (out + out.transpose(0, 2, 1))
@@ -198,9 +209,7 @@ class GaussianEmissionModel(BaseEstimator):
         X = np.concatenate(seqs)
         w = np.concatenate(weights)
         if "m" not in self.init_params:
-            # Fixed means: each sample belongs to its nearest mean.
-            dist = ((X[:, None, :] - self.means_[None]) ** 2).sum(axis=2)
-            return dist.argmin(axis=1)
+            return nearest(X, self.means_)  # fixed means: each sample belongs to its nearest mean
         if self.init == "kbins":
             return np.concatenate(
                 [np.minimum(np.arange(len(x)) * self.n_states // len(x), self.n_states - 1) for x in seqs]
@@ -214,8 +223,7 @@ class GaussianEmissionModel(BaseEstimator):
             )
         if self.init == "random":
             picks = rng.choice(np.flatnonzero(keep), size=self.n_states, replace=False)
-            dist = ((X[:, None, :] - X[picks][None]) ** 2).sum(axis=2)
-            return dist.argmin(axis=1)
+            return nearest(X, X[picks])
         kmeans = KMeans(n_clusters=self.n_states, n_init=4, random_state=int(rng.integers(2**31 - 1))).fit(
             X[keep], sample_weight=w[keep]
         )

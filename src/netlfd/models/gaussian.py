@@ -1,4 +1,4 @@
-"""Multivariate Gaussian algebra: log-densities through Cholesky factors, conditioning and products."""
+"""Multivariate Gaussian algebra: log-densities through Cholesky factors, conditioning and normalisation."""
 
 from __future__ import annotations
 
@@ -93,14 +93,6 @@ def condition(
     cond_means = means[None, :, out_dims] + np.einsum("koi,nki->nko", gain, diff)
     cond_cov = s_oo - gain @ s_oi.transpose(0, 2, 1)
     return cond_means, 0.5 * (cond_cov + cond_cov.transpose(0, 2, 1))
-
-
-def product(means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Product of Gaussians ``(F, D)`` / ``(F, D, D)``, renormalised: the fused mean and covariance."""
-    precisions = np.linalg.inv(covariances)
-    cov = np.linalg.inv(precisions.sum(axis=0))
-    mean = cov @ np.einsum("fij,fj->i", precisions, means)
-    return mean, 0.5 * (cov + cov.T)
 
 
 def log_normalize(log_values: np.ndarray, axis: int = -1) -> np.ndarray:

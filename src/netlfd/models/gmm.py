@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
-from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor
+from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor, nearest
 
 
 class GaussianMixture(GaussianEmissionModel):
@@ -74,7 +74,7 @@ class GaussianMixture(GaussianEmissionModel):
         rng = np.random.default_rng(self.random_state)
         self._init_emissions(seqs, weights, rng)
         if "w" in self.init_params:
-            labels = self._nearest(X_all)
+            labels = nearest(X_all, self.means_)
             self.weights_ = np.bincount(labels, weights=w_all, minlength=self.n_states) + 1e-10
             self.weights_ /= self.weights_.sum()
         elif not hasattr(self, "weights_"):
@@ -87,9 +87,6 @@ class GaussianMixture(GaussianEmissionModel):
             if self.monitor_.converged:
                 break
         return self
-
-    def _nearest(self, X: np.ndarray) -> np.ndarray:
-        return ((X[:, None, :] - self.means_[None]) ** 2).sum(axis=2).argmin(axis=1)
 
     def _responsibilities(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         log_joint = self._log_emission(X) + np.log(np.maximum(self.weights_, 1e-300))
@@ -127,9 +124,7 @@ class GaussianMixture(GaussianEmissionModel):
         """Draw ``n_samples`` points; returns ``X (n, D)`` and their components ``(n,)``."""
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
-        chol = np.linalg.cholesky(self.covariances_)
-        noise = rng.standard_normal((n_samples, self.means_.shape[1]))
-        return self.means_[labels] + np.einsum("nij,nj->ni", chol[labels], noise), labels
+        return self._sample_emissions(labels, rng), labels
 
     @property
     def mixture_weights_(self) -> np.ndarray:

@@ -212,11 +212,6 @@ class GaussianHMM(GaussianEmissionModel):
             states[t] = rng.choice(self.n_states, p=self.transmat_[states[t - 1]])
         return self._sample_emissions(states, rng), states
 
-    def _sample_emissions(self, states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        chol = np.linalg.cholesky(self.covariances_)
-        noise = rng.standard_normal((len(states), self.means_.shape[1]))
-        return self.means_[states] + np.einsum("nij,nj->ni", chol[states], noise)
-
     @property
     def mixture_weights_(self) -> np.ndarray:
         """State weights used by GMR: the share of the training data each state explains."""

@@ -112,6 +112,8 @@ class HSMM(GaussianHMM):
         lengths = [[] for _ in range(self.n_states)]
         run_weights = [[] for _ in range(self.n_states)]
         for x, w in zip(seqs, weights, strict=True):
+            if not w.any():  # its runs would count with weight zero
+                continue
             path = _inference.viterbi(log_start, log_trans, self._log_emission(x))[1]
             for state, start, length in zip(*state_runs(path), strict=True):
                 lengths[state].append(length)

@@ -227,31 +227,21 @@ class PathPlanner:
         excluded = np.zeros(self.n_states, dtype=np.bool_)
         if self._history:
             excluded[np.fromiter(self._history, dtype=np.intp)] = True
+        graph = (
+            current,
+            self.transmat,
+            self._order_prob,
+            self._order_dist,
+            self.is_final,
+            excluded,
+            self.m,
+            self.threshold,
+            self._fill_code,
+        )
         if self.method == "greedy":
-            best, score, length = _kernels.greedy_plan(
-                current,
-                self.transmat,
-                self._order_prob,
-                self._order_dist,
-                self.is_final,
-                excluded,
-                self.m,
-                self.threshold,
-                self._fill_code,
-                self.max_expansions,
-            )
+            best, score, length = _kernels.greedy_plan(*graph, self.max_expansions)
         else:
-            best, score, length = _kernels.exact_plan(
-                current,
-                self.transmat,
-                self._order_prob,
-                self._order_dist,
-                self.is_final,
-                excluded,
-                self.m,
-                self.threshold,
-                self._fill_code,
-            )
+            best, score, length = _kernels.exact_plan(*graph)
         if best < 0:
             return PlanDecision(current=current, next=current, score=np.inf, length=0)
         return PlanDecision(current=current, next=int(best), score=float(score), length=int(length))

@@ -63,13 +63,36 @@ def test_foreign_files(tmp_path):
 def test_incomplete_and_newer_files(tmp_path, recs):
     path = save_recordings(tmp_path / "d.h5", recs[:1])
     with h5py.File(path, "a") as f:
-        del f["recordings/000000/signals/f_l"]
-    with pytest.raises(ValueError, match="misses signals"):
+        del f["recordings/000000/signals/t"]
+    with pytest.raises(ValueError, match="'t'"):
         load_recordings(path)
     path = save_recordings(tmp_path / "e.h5", recs[:1])
     with h5py.File(path, "a") as f:
         f.attrs["schema_version"] = 99
-    with pytest.raises(ValueError, match="schema version"):
+    with pytest.raises(ValueError, match="schema version 99"):
         load_recordings(path)
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = 1
+    with pytest.raises(ValueError, match="before the human operator v2"):
+        load_recordings(path)
+
+
+def test_corrupt_signals_and_meta_are_named(tmp_path, recs):
+    path = save_recordings(tmp_path / "n.h5", recs[:1])
+    with h5py.File(path, "a") as f:
+        f["recordings/000000/signals/delay_l2r"][40] = np.nan
+    with pytest.raises(ValueError, match=r"000000.*'delay_l2r' is not finite at sample 40"):
+        load_recordings(path)
+    path = save_recordings(tmp_path / "m.h5", recs[:1])
+    with h5py.File(path, "a") as f:
+        f["recordings/000000"].attrs["meta"] = "[1, 2]"
+    with pytest.raises(ValueError, match="meta must be a JSON object"):
+        load_recordings(path)
+    path = save_recordings(tmp_path / "s.h5", recs[:1])
+    with h5py.File(path, "a") as f:
+        del f["recordings/000000/signals/f_l"]
+    (rec,) = load_recordings(path)
+    with pytest.raises(ValueError, match=r"needs the signals \['f_l'\]"):
+        rec.require(("f_f", "f_l"), "HSSIM")
     with pytest.raises(ValueError):
         save_recordings(tmp_path / "empty.h5", [])

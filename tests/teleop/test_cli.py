@@ -46,9 +46,6 @@ def test_bad_cli_input(tmp_path):
 
 
 def test_teleop_imports_nothing_of_learning():
-    code = (
-        "import sys, netlfd.teleop, netlfd.teleop.cli\n"
-        "print([m for m in sys.modules if m.startswith('netlfd.models')])"
-    )
+    code = "import sys, netlfd.teleop\nprint([m for m in sys.modules if m.startswith('netlfd.models')])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -127,7 +127,7 @@ def test_bad_simulate_inputs(kw):
 
 
 def test_recording_rejects_mismatched_signals():
-    from netlfd.teleop import Recording
+    from netlfd.data import Recording
 
     rec = simulate(participant=0, delay=0.0, seed=0)
     sig = dict(rec.signals)
@@ -135,9 +135,14 @@ def test_recording_rejects_mismatched_signals():
     with pytest.raises(ValueError, match="f_l"):
         Recording(sig, rec.dt, rec.meta)
     sig = dict(rec.signals)
-    del sig["x_f"]
-    with pytest.raises(ValueError, match="missing"):
+    sig["delay_l2r"] = sig["delay_l2r"].copy()
+    sig["delay_l2r"][17] = np.nan
+    with pytest.raises(ValueError, match="'delay_l2r' is not finite at sample 17"):
         Recording(sig, rec.dt, rec.meta)
+    sig = dict(rec.signals)
+    del sig["x_f"]
+    with pytest.raises(ValueError, match=r"needs the signals \['x_f'\]"):
+        Recording(sig, rec.dt, rec.meta).demonstration()
 
 
 def test_protocol_sets():

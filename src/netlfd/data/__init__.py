@@ -9,9 +9,12 @@ from netlfd.data.hdf5 import (
     save_recording,
     save_recordings,
 )
+from netlfd.data.recording import DEMONSTRATION_COLUMNS, Recording
 
 __all__ = [
     "DATASET_FORMAT",
+    "DEMONSTRATION_COLUMNS",
+    "Recording",
     "Dataset",
     "Demonstration",
     "FORMAT",

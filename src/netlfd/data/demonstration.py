@@ -21,7 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from netlfd.teleop.recording import DEMONSTRATION_COLUMNS, Recording
+from netlfd.data.recording import DEMONSTRATION_COLUMNS, Recording
 
 __all__ = ["Demonstration", "Dataset", "DATASET_FORMAT"]
 

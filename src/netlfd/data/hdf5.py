@@ -1,21 +1,20 @@
 """HDF5 storage of teleoperation Recordings (h5py; no pickle).
 
-Schema, version 1::
+Schema, version 2::
 
-    /                                   attrs: format = "netlfd.recordings", schema_version = 1,
+    /                                   attrs: format = "netlfd.recordings", schema_version = 2,
                                                netlfd_version, n_recordings
     /recordings/<i>                     one group per recording, i = 000000, 000001, ... (file order)
         attrs: label (str), dt (s, float64), rate_hz (1 / dt, Hz), n_ticks (int), meta (JSON text)
-    /recordings/<i>/signals/<name>      one dataset per signal, shape (T,) or (T, 3),
-        attrs: unit, description        dtype float64 (int64 for arrival ticks, bool for flags)
+    /recordings/<i>/signals/<name>      one dataset per signal, shape (T,) or (T, k),
+        attrs: unit, description        dtype float64 (int64 for ticks, bool for flags)
 
-``meta`` holds the task parameters (``task``), the participant parameters (``participant``,
-``participant_index``, ``population_seed``), the channel (delay profiles per direction, loss,
-interruptions), the deadband, passivity, device and controller settings, the seed and the
-per-demonstration calibration bias ``b_ff``. The signal names, units and descriptions are those of
-:data:`netlfd.teleop.recording.SIGNAL_INFO` and :data:`netlfd.teleop.recording.CHANNEL_SIGNALS`; the tick
-rate is ``1 / dt`` (1 kHz). Datasets are gzip-compressed with the shuffle filter (lossless): loading gives
-back bit-identical arrays and equal metadata.
+The signals and ``meta`` are whatever the producer wrote: a simulated recording of :mod:`netlfd.teleop`
+holds every signal of its loop and its channel schedule, and ``meta`` the task, the participant, its
+operator state and trial order, the channel, the codec, passivity, device and controller settings and the
+seeds. Version 2 (the human operator v2) added the operator's signals and its metadata; version-1 files
+are refused with a message saying so. Datasets are gzip-compressed with the shuffle filter (lossless):
+loading gives back bit-identical arrays and equal metadata.
 """
 
 from __future__ import annotations
@@ -28,7 +27,7 @@ import h5py
 import numpy as np
 
 from netlfd import __version__
-from netlfd.teleop.recording import CHANNEL_SIGNALS, SIGNAL_INFO, Recording
+from netlfd.data.recording import Recording
 
 __all__ = [
     "FORMAT",
@@ -40,13 +39,7 @@ __all__ = [
 ]
 
 FORMAT = "netlfd.recordings"
-SCHEMA_VERSION = 1
-
-
-def _describe(name: str) -> tuple[str, str]:
-    if name in SIGNAL_INFO:
-        return SIGNAL_INFO[name][1], SIGNAL_INFO[name][2]
-    return CHANNEL_SIGNALS.get(name, ("", ""))
+SCHEMA_VERSION = 2
 
 
 def save_recordings(path: str | Path, recordings: Sequence[Recording], compression: int = 4) -> Path:
@@ -80,7 +73,7 @@ def save_recordings(path: str | Path, recordings: Sequence[Recording], compressi
             for name, arr in rec.signals.items():
                 arr = np.asarray(arr)
                 ds = sg.create_dataset(name, data=arr, **(opts if arr.size > 64 else {}))
-                unit, desc = _describe(name)
+                unit, desc = rec.info.get(name, ("", ""))
                 ds.attrs["unit"] = unit
                 ds.attrs["description"] = desc
     return path
@@ -114,8 +107,15 @@ def load_recordings(path: str | Path) -> list[Recording]:
         if fmt != FORMAT:
             raise ValueError(f"load_recordings: {path} is not a netlfd recordings file (format={fmt!r})")
         version = int(f.attrs.get("schema_version", -1))
-        if not 1 <= version <= SCHEMA_VERSION:
-            raise ValueError(f"load_recordings: {path} has schema version {version}; this netlfd reads 1")
+        if version < SCHEMA_VERSION:
+            raise ValueError(
+                f"load_recordings: {path} has schema version {version}, written before the human operator v2 "
+                f"(version {SCHEMA_VERSION}); simulate the demonstrations again with this netlfd"
+            )
+        if version > SCHEMA_VERSION:
+            raise ValueError(
+                f"load_recordings: {path} has schema version {version}; this netlfd reads {SCHEMA_VERSION}"
+            )
         if "recordings" not in f:
             raise ValueError(f"load_recordings: {path} has no 'recordings' group")
         expected = int(f.attrs.get("n_recordings", -1))
@@ -131,16 +131,28 @@ def load_recordings(path: str | Path) -> list[Recording]:
                 dt = float(g.attrs["dt"])
                 n = int(g.attrs["n_ticks"])
                 sig = {k: ds[()] for k, ds in g["signals"].items()}
-            except (KeyError, OSError, json.JSONDecodeError) as err:
+                info = {
+                    k: (_text(ds.attrs.get("unit", "")), _text(ds.attrs.get("description", "")))
+                    for k, ds in g["signals"].items()
+                }
+            except (KeyError, OSError, TypeError, ValueError, json.JSONDecodeError) as err:
                 raise ValueError(f"load_recordings: {where} is incomplete or corrupt ({err})") from err
-            missing = [s for s in (*SIGNAL_INFO, *CHANNEL_SIGNALS) if s not in sig]
-            if missing:
-                raise ValueError(f"load_recordings: {where} misses signals {missing}")
-            bad = [k for k, v in sig.items() if len(v) != n]
+            if not isinstance(meta, dict):
+                raise ValueError(
+                    f"load_recordings: {where}: meta must be a JSON object, got {type(meta).__name__}"
+                )
+            bad = [k for k, v in sig.items() if np.ndim(v) == 0 or len(v) != n]
             if bad:
                 raise ValueError(f"load_recordings: {where}: signals {bad} do not have n_ticks={n} samples")
-            out.append(Recording(sig, dt, meta))
+            try:
+                out.append(Recording(sig, dt, meta, info))
+            except ValueError as err:
+                raise ValueError(f"load_recordings: {where}: {err}") from err
         return out
+
+
+def _text(v) -> str:
+    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def save_recording(path: str | Path, recording: Recording, compression: int = 4) -> Path:

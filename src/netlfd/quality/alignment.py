@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from netlfd.teleop.recording import Recording
+from netlfd.data.recording import Recording
 
 __all__ = ["ALIGNMENTS", "source_ticks", "aligned_forces"]
 

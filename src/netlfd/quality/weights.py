@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from netlfd.data.recording import Recording
 from netlfd.envs.writing import WritingTask
 from netlfd.quality.alignment import aligned_forces
 from netlfd.quality.evaluation import evaluate_trajectory, sample_errors
 from netlfd.quality.hssim import hssim_map
-from netlfd.teleop.recording import Recording
 
 __all__ = [
     "METRICS",
@@ -57,6 +57,14 @@ METRIC_TITLES = {
     "oracle_force": "Oracle force",
     "oracle_position": "Oracle pos.",
 }
+
+
+# Signals the metrics read: forces either side (HSSIM, ForceRMSE_LF), packet times (alignment, Delay_w),
+# PC dissipation and port energies (RATE), the follower's motion and contact force (Oracle, contact window).
+_METRIC_SIGNALS = (
+    "f_f", "f_l", "held_r2l_tsend", "arrival_r2l", "delay_l2r", "delay_r2l",
+    "w1", "w2", "e2_des", "e4_des", "x_f", "f_n",
+)  # fmt: skip
 
 
 def _task_of(rec: Recording) -> WritingTask:
@@ -117,6 +125,7 @@ def demonstration_metrics(
     block_starts : ndarray of int64, shape (n_blocks,)
         First tick of each block.
     """
+    rec.require(_METRIC_SIGNALS, "demonstration_metrics (HSSIM, ForceRMSE_LF, 1-RATE, Delay_w, Oracle)")
     task = _task_of(rec) if task is None else task
     n = rec.n_ticks
     if float(np.max(rec["delay_r2l"])) >= rec.duration:

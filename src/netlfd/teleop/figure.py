@@ -10,8 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from netlfd.data.recording import Recording  # noqa: E402
 from netlfd.envs.writing import WritingTask  # noqa: E402
-from netlfd.teleop.recording import Recording  # noqa: E402
 
 __all__ = ["plot_recording"]
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from netlfd.teleop.recording import Recording
+from netlfd.data.recording import Recording
 
 __all__ = ["energy_margin", "dissipation_ratio", "block_dissipation_ratio"]
 

@@ -13,12 +13,12 @@ import math
 import numpy as np
 
 from netlfd import __version__
+from netlfd.data.recording import Recording
 from netlfd.envs.writing import WritingTask
 from netlfd.teleop import _loop
 from netlfd.teleop.channel import Channel, ConstantDelay, SinusoidalDelay, TraceDelay
 from netlfd.teleop.config import ControllerParams, DeadbandConfig, DeviceParams, PassivityConfig
 from netlfd.teleop.operator import Participant, operator_noise
-from netlfd.teleop.recording import SIGNAL_INFO, Recording
 
 __all__ = ["simulate", "simulate_protocol", "build_inputs", "CONSTANT_DELAYS"]
 
@@ -243,19 +243,31 @@ def simulate(
     return recording_from_log(args[-1][:n_used], extra["schedule"], meta)
 
 
+CHANNEL_SIGNALS: dict[str, tuple[str, str]] = {
+    "delay_l2r": ("s", "one-way L2R delay of a packet sent at this tick"),
+    "delay_r2l": ("s", "one-way R2L delay of a packet sent at this tick"),
+    "arrival_l2r": ("tick", "tick at which an L2R packet sent now is processed (loss ignored)"),
+    "arrival_r2l": ("tick", "tick at which an R2L packet sent now is processed (loss ignored)"),
+    "lost_l2r": ("1", "an L2R packet sent at this tick is lost"),
+    "lost_r2l": ("1", "an R2L packet sent at this tick is lost"),
+}
+_FLAGS = ("sent_l2r", "sent_r2l")
+
+
 def recording_from_log(log: np.ndarray, schedule: dict[str, np.ndarray], meta: dict) -> Recording:
     """Split the kernel log (T, N_COLS) and the channel schedule into a :class:`Recording`."""
     n = log.shape[0]
     sig: dict[str, np.ndarray] = {}
-    for name, (w, _u, _d) in SIGNAL_INFO.items():
+    info: dict[str, tuple[str, str]] = {}
+    for name, w, unit, desc in _loop.SIGNALS:
         o = _loop.OFFSET[name]
         col = log[:, o] if w == 1 else log[:, o : o + w]
-        sig[name] = np.ascontiguousarray(col)
-        if Recording.bool_signal(name):
-            sig[name] = sig[name] > 0.5
+        sig[name] = np.ascontiguousarray(col) > 0.5 if name in _FLAGS else np.ascontiguousarray(col)
+        info[name] = (unit, desc)
     for name, arr in schedule.items():
         sig[name] = np.ascontiguousarray(arr[:n])
-    return Recording(sig, DT, meta)
+        info[name] = CHANNEL_SIGNALS.get(name, ("", ""))
+    return Recording(sig, DT, meta, info)
 
 
 CONSTANT_DELAYS = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)

@@ -1,8 +1,9 @@
-"""The Recording of one simulated (or recorded) teleoperated demonstration.
+"""The Recording of one teleoperated demonstration, simulated or recorded: a data container.
 
-A Recording holds every per-tick signal of Sec. 9 of the specification (names, widths and units in
-:data:`netlfd.teleop._loop.SIGNALS`), the channel schedule (per-tick delays, nominal arrival ticks, losses)
-and JSON-compatible metadata (task, participant, channel, codec and passivity settings, seeds).
+A Recording holds per-tick signals on a uniform clock (each of shape (T,) or (T, n)), their units and
+descriptions, and JSON-compatible metadata. It knows no simulator: :mod:`netlfd.teleop` fills one with every
+signal of its 1 kHz loop and the channel schedule, an importer with whatever its source logged. A consumer
+that needs particular signals asks for them with :meth:`Recording.require`, which names what is missing.
 
 The learner's demonstration is what the follower did. :meth:`Recording.demonstration` returns it at a
 documented rate (default 100 Hz) with the columns :data:`DEMONSTRATION_COLUMNS`:
@@ -20,22 +21,10 @@ from typing import Any
 import numpy as np
 from scipy import signal as sps
 
-from netlfd.teleop._loop import SIGNALS
-
-__all__ = ["Recording", "DEMONSTRATION_COLUMNS", "SIGNAL_INFO", "CHANNEL_SIGNALS", "SEGMENTS"]
+__all__ = ["Recording", "DEMONSTRATION_COLUMNS", "SEGMENTS"]
 
 DEMONSTRATION_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "f_n")
 SEGMENTS = ("all", "contact")
-SIGNAL_INFO: dict[str, tuple[int, str, str]] = {name: (w, u, d) for name, w, u, d in SIGNALS}
-CHANNEL_SIGNALS: dict[str, tuple[str, str]] = {
-    "delay_l2r": ("s", "one-way L2R delay of a packet sent at this tick"),
-    "delay_r2l": ("s", "one-way R2L delay of a packet sent at this tick"),
-    "arrival_l2r": ("tick", "tick at which an L2R packet sent now is processed (loss ignored)"),
-    "arrival_r2l": ("tick", "tick at which an R2L packet sent now is processed (loss ignored)"),
-    "lost_l2r": ("1", "an L2R packet sent at this tick is lost"),
-    "lost_r2l": ("1", "an R2L packet sent at this tick is lost"),
-}
-_BOOL_SIGNALS = ("sent_l2r", "sent_r2l", "lost_l2r", "lost_r2l")
 
 
 @dataclass
@@ -45,37 +34,61 @@ class Recording:
     Parameters
     ----------
     signals : dict of str to ndarray
-        Per-tick signals, each of shape (T,) or (T, 3); the names of :data:`SIGNAL_INFO` and
-        :data:`CHANNEL_SIGNALS` are required.
+        Per-tick signals, each of shape (T,) or (T, n); ``"t"`` (s) is required. Boolean arrays are flags.
     dt : float
         Tick period, s.
     meta : dict
         JSON-compatible metadata.
+    info : dict of str to (unit, description), optional
+        Unit and description of each signal (stored beside it in HDF5).
     """
 
     signals: dict[str, np.ndarray]
     dt: float = 1e-3
     meta: dict[str, Any] = field(default_factory=dict)
+    info: dict[str, tuple[str, str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not self.dt > 0:
-            raise ValueError(f"Recording.dt must be > 0 s, got {self.dt}")
-        missing = [n for n in (*SIGNAL_INFO, *CHANNEL_SIGNALS) if n not in self.signals]
-        if missing:
-            raise ValueError(f"Recording: missing signals {missing}")
+        if not (isinstance(self.dt, int | float) and np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"Recording.dt must be a finite number > 0 s, got {self.dt!r}")
+        if not isinstance(self.meta, dict):
+            raise ValueError(f"Recording.meta must be a dict, got {type(self.meta).__name__}")
+        if "t" not in self.signals:
+            raise ValueError("Recording: the signal 't' (tick times, s) is required")
         n = len(self.signals["t"])
         if n < 2:
             raise ValueError(f"Recording: need at least 2 ticks, got {n}")
         for name, arr in self.signals.items():
-            if len(arr) != n:
-                raise ValueError(f"Recording: signal {name!r} has {len(arr)} samples, 't' has {n}")
-            w = SIGNAL_INFO.get(name, (1,))[0]
-            expect = (n,) if w == 1 else (n, w)
-            if name in SIGNAL_INFO and np.shape(arr) != expect:
-                raise ValueError(f"Recording: signal {name!r} has shape {np.shape(arr)}, expected {expect}")
+            arr = np.asarray(arr)
+            if arr.ndim not in (1, 2) or len(arr) != n:
+                raise ValueError(
+                    f"Recording {self.label!r}: signal {name!r} has shape {arr.shape}; "
+                    f"expected ({n},) or ({n}, k)"
+                )
+            if arr.dtype.kind not in "biuf":
+                raise ValueError(
+                    f"Recording {self.label!r}: signal {name!r} has dtype {arr.dtype}, not numeric"
+                )
+            if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+                bad = np.argwhere(~np.isfinite(arr))[0]
+                raise ValueError(
+                    f"Recording {self.label!r}: signal {name!r} is not finite at sample {int(bad[0])}"
+                )
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
+
+    def require(self, names, what: str) -> None:
+        """Raise a ValueError naming the signals ``what`` needs that this recording lacks."""
+        missing = [n for n in names if n not in self.signals]
+        if missing:
+            raise ValueError(
+                f"{what} needs the signals {missing}, which recording {self.label!r} does not have"
+            )
+
+    def unit(self, name: str) -> str:
+        """Unit of signal ``name`` ('' when unknown)."""
+        return self.info.get(name, ("", ""))[0]
 
     @property
     def n_ticks(self) -> int:
@@ -99,16 +112,19 @@ class Recording:
 
     def packet_rates(self) -> dict[str, float]:
         """Packets sent per second in each direction, ``{"l2r": R, "r2l": R}``."""
+        self.require(("sent_l2r", "sent_r2l"), "Recording.packet_rates")
         return {d: float(np.count_nonzero(self.signals[f"sent_{d}"]) / self.duration) for d in ("l2r", "r2l")}
 
     def mean_delay(self) -> float:
         """Mean one-way delay over both directions and the whole recording, s."""
+        self.require(("delay_l2r", "delay_r2l"), "Recording.mean_delay")
         return float(0.5 * (np.mean(self.signals["delay_l2r"]) + np.mean(self.signals["delay_r2l"])))
 
     def contact_range(self, threshold: float | None = None) -> tuple[int, int]:
         """First and one-past-last tick with ``f_n > threshold`` (default: the task's deposit force)."""
         if threshold is None:
             threshold = float(self.meta.get("task", {}).get("f_deposit", 0.05))
+        self.require(("f_n",), "Recording.contact_range")
         idx = np.flatnonzero(self.signals["f_n"] > threshold)
         if idx.size == 0:
             raise ValueError(f"Recording {self.label!r}: no tick with normal force above {threshold} N")
@@ -156,6 +172,7 @@ class Recording:
             Columns :data:`DEMONSTRATION_COLUMNS`: follower position x, y, z (m), velocity vx, vy, vz (m/s)
             and normal force f_n (N).
         """
+        self.require(("x_f", "v_f", "f_n"), "Recording.demonstration")
         ticks = self.demonstration_ticks(rate_hz, segment)
         raw = np.column_stack([self.signals["x_f"], self.signals["v_f"], self.signals["f_n"]])
         factor = self._factor(rate_hz)
@@ -164,8 +181,3 @@ class Recording:
             raw = sps.sosfiltfilt(sos, raw, axis=0, padlen=min(300, self.n_ticks - 1))
             raw[:, 6] = np.maximum(raw[:, 6], 0.0)
         return np.ascontiguousarray(raw[ticks])
-
-    @staticmethod
-    def bool_signal(name: str) -> bool:
-        """Whether signal ``name`` is stored as booleans."""
-        return name in _BOOL_SIGNALS

@@ -1,6 +1,6 @@
 """The ``netlfd`` command line.
 
-Each sub-command lives in the package that owns it; this module only assembles them.
+One module per command group; the CLI is the one layer that may import every package.
 """
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ from pathlib import Path
 
 import typer
 
-from netlfd.studies.cli import insertion
-from netlfd.studies.letter_cli import letter
-from netlfd.teleop.cli import teleop_app
+from netlfd.cli.insertion import insertion
+from netlfd.cli.letter import letter
+from netlfd.cli.teleop import teleop_app
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help="netlfd: learning in-contact skills")
 study_app = typer.Typer(no_args_is_help=True, help="Run the papers' studies.")

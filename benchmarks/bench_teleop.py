@@ -15,17 +15,23 @@ import sys
 
 import numpy as np
 
+from netlfd.envs.writing import WritingTask
 from netlfd.teleop import DeadbandConfig, simulate
 
 from benchmarks._timing import best_time, report
+
+LETTER = WritingTask()
 
 _PLAIN_PYTHON = """
 import sys, time
 import numpy as np
 from netlfd.teleop import _loop
 from netlfd.teleop.session import build_inputs
+from netlfd.envs.writing import WritingTask
+
+LETTER = WritingTask()
 delay, n = float(sys.argv[1]), int(sys.argv[2])
-args, _ = build_inputs(participant=0, delay=delay, seed=0)
+args, _ = build_inputs(LETTER, participant=0, delay=delay, seed=0)
 best = float("inf")
 for _ in range(2):
     start = time.perf_counter()
@@ -49,16 +55,19 @@ def _python_seconds_per_sim_second(delay: float, n_ticks: int = 1000) -> float:
 
 
 def main() -> None:
-    simulate(participant=0, delay=0.1, seed=0)  # compile / load the cache outside the timing
+    simulate(LETTER, participant=0, delay=0.1, seed=0)  # compile / load the cache outside the timing
     for delay in (0.0, 0.3):
-        rec = simulate(participant=0, delay=delay, seed=0)
-        ours = best_time(lambda d=delay: simulate(participant=0, delay=d, seed=0), repeat=5) / rec.duration
+        rec = simulate(LETTER, participant=0, delay=delay, seed=0)
+        ours = (
+            best_time(lambda d=delay: simulate(LETTER, participant=0, delay=d, seed=0), repeat=5)
+            / rec.duration
+        )
         ref = _python_seconds_per_sim_second(delay)
         report(f"teleop full loop d={delay:g} s (wall s per simulated s; 1/ours = x real time)", ours, ref)
     seeds = range(3)
 
     def rates(db: DeadbandConfig) -> dict[str, float]:
-        r = [simulate(participant=0, delay=0.1, deadband=db, seed=s).packet_rates() for s in seeds]
+        r = [simulate(LETTER, participant=0, delay=0.1, deadband=db, seed=s).packet_rates() for s in seeds]
         return {k: float(np.mean([x[k] for x in r])) for k in ("l2r", "r2l")}
 
     full = rates(DeadbandConfig(dbp=0.0, floors=False))

@@ -4,13 +4,16 @@ import numpy as np
 import pytest
 
 from netlfd.data import Dataset, Demonstration
+from netlfd.envs.writing import WritingTask
 from netlfd.quality import sample_weights
 from netlfd.teleop import DEMONSTRATION_COLUMNS, simulate
+
+LETTER = WritingTask()
 
 
 @pytest.fixture(scope="module")
 def recs():
-    return [simulate(participant=1, delay=d, seed=i) for i, d in enumerate((0.2, 0.4))]
+    return [simulate(LETTER, participant=1, delay=d, seed=i) for i, d in enumerate((0.2, 0.4))]
 
 
 def test_from_recordings_matches_recording_api(recs, tmp_path):

@@ -5,15 +5,18 @@ import numpy as np
 import pytest
 
 from netlfd.data import load_recording, load_recordings, save_recording, save_recordings
+from netlfd.envs.writing import WritingTask
 from netlfd.quality import weight_table
 from netlfd.teleop import Channel, Participant, SinusoidalDelay, simulate
+
+LETTER = WritingTask()
 
 
 @pytest.fixture(scope="module")
 def recs():
     return [
-        simulate(participant=Participant.sample(3), delay=0.2, seed=1, label="const"),
-        simulate(participant=1, delay=Channel(SinusoidalDelay.netlfd(1), loss_r2l=0.1), seed=2),
+        simulate(LETTER, participant=Participant.sample(3), delay=0.2, seed=1, label="const"),
+        simulate(LETTER, participant=1, delay=Channel(SinusoidalDelay.netlfd(1), loss_r2l=0.1), seed=2),
     ]
 
 

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from netlfd.envs.writing import WritingTask
 from netlfd.quality import (
     METRICS,
     aligned_forces,
@@ -15,18 +16,20 @@ from netlfd.quality import (
 )
 from netlfd.teleop import DeadbandConfig, PassivityConfig, SinusoidalDelay, simulate
 
+LETTER = WritingTask()
+
 NO_DB = DeadbandConfig(dbp=0.0, floors=False)
 OFF = PassivityConfig(mode="off")
 
 
 def test_force_rmse_zero_and_hssim_one_for_identical_aligned_forces():
     # no deadband, no PCs, zero delay: F_l(k) = -F_f(k - 1) exactly (no saturation in this run)
-    rec = simulate(participant=0, delay=0.0, deadband=NO_DB, passivity=OFF, seed=0)
+    rec = simulate(LETTER, participant=0, delay=0.0, deadband=NO_DB, passivity=OFF, seed=0)
     vals, _ = demonstration_metrics(rec)
     assert vals["force_rmse_lf"][0] < 1e-12
     assert vals["hssim"][0] == pytest.approx(1.0, abs=1e-9)
     # with the deadband the held-packet alignment still matches exactly, the delay alignment does not
-    rec = simulate(participant=0, delay=0.0, passivity=OFF, seed=0)
+    rec = simulate(LETTER, participant=0, delay=0.0, passivity=OFF, seed=0)
     held, _ = demonstration_metrics(rec, alignment="held_packet")
     delay, _ = demonstration_metrics(rec, alignment="delay")
     assert held["force_rmse_lf"][0] < 1e-12
@@ -34,7 +37,7 @@ def test_force_rmse_zero_and_hssim_one_for_identical_aligned_forces():
 
 
 def test_delay_alignment_removes_exactly_the_delay():
-    rec = simulate(participant=1, delay=0.25, deadband=NO_DB, passivity=OFF, seed=3)
+    rec = simulate(LETTER, participant=1, delay=0.25, deadband=NO_DB, passivity=OFF, seed=3)
     ref, test, valid = aligned_forces(rec)
     assert not valid[:250].any() and valid[250:].all()
     np.testing.assert_array_equal(ref[250:], -rec["f_f"][:-250])
@@ -63,7 +66,9 @@ def test_normalise_is_in_unit_interval_and_best_gets_one(values, higher):
 
 
 def test_table_one_style_constant_delays():
-    recs = [simulate(participant=2, delay=d, seed=i, label=f"d{d}") for i, d in enumerate([0.2, 0.3, 0.5])]
+    recs = [
+        simulate(LETTER, participant=2, delay=d, seed=i, label=f"d{d}") for i, d in enumerate([0.2, 0.3, 0.5])
+    ]
     wt = weight_table(recs)
     assert wt.block_s is None
     np.testing.assert_allclose(wt.demonstration_weights("delay_w"), [1.0, 0.2 / 0.3, 0.4], rtol=1e-9)
@@ -81,7 +86,7 @@ def test_table_one_style_constant_delays():
 
 
 def test_block_weights_for_time_varying_delay(tmp_path):
-    recs = [simulate(participant=4, delay=SinusoidalDelay.netlfd(j), seed=j) for j in range(3)]
+    recs = [simulate(LETTER, participant=4, delay=SinusoidalDelay.netlfd(j), seed=j) for j in range(3)]
     wt = weight_table(recs)
     assert wt.block_s == 1.0
     for m in METRICS:
@@ -105,7 +110,7 @@ def test_block_weights_for_time_varying_delay(tmp_path):
 
 
 def test_bad_inputs():
-    rec = simulate(participant=0, delay=0.1, seed=0)
+    rec = simulate(LETTER, participant=0, delay=0.1, seed=0)
     with pytest.raises(ValueError):
         sample_weights([rec], metric="nope")
     with pytest.raises(ValueError):
@@ -116,7 +121,7 @@ def test_bad_inputs():
 
 @pytest.fixture(scope="module")
 def base_pair():
-    return [simulate(participant=0, delay=d, seed=0) for d in (0.1, 0.3)]
+    return [simulate(LETTER, participant=0, delay=d, seed=0) for d in (0.1, 0.3)]
 
 
 @pytest.mark.parametrize("seed", range(3))

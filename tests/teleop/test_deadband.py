@@ -6,7 +6,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from netlfd.envs.writing import WritingTask
 from netlfd.teleop import DeadbandConfig, PassivityConfig, deadband_encode, simulate
+
+LETTER = WritingTask()
 
 
 def test_dbp_zero_sends_exactly_the_changed_samples():
@@ -60,6 +63,7 @@ def test_bad_deadband_inputs():
 def test_packet_rate_falls_as_dbp_rises():
     # the codec alone, on signals logged without a deadband: fewer samples pass as the DBP rises
     raw = simulate(
+        LETTER,
         participant=1,
         delay=0.1,
         deadband=DeadbandConfig(dbp=0.0, floors=False),
@@ -78,7 +82,7 @@ def test_packet_rate_falls_as_dbp_rises():
             np.mean(
                 [
                     list(
-                        simulate(participant=p, delay=0.1, deadband=DeadbandConfig(dbp=d), seed=p)
+                        simulate(LETTER, participant=p, delay=0.1, deadband=DeadbandConfig(dbp=d), seed=p)
                         .packet_rates()
                         .values()
                     )
@@ -94,9 +98,9 @@ def test_packet_rate_falls_as_dbp_rises():
 
 
 def test_velocity_only_l2r_deadband_sends_fewer_packets():
-    both = simulate(participant=0, delay=0.1, seed=0).packet_rates()["l2r"]
+    both = simulate(LETTER, participant=0, delay=0.1, seed=0).packet_rates()["l2r"]
     vel = simulate(
-        participant=0, delay=0.1, seed=0, deadband=DeadbandConfig(l2r_signals="velocity")
+        LETTER, participant=0, delay=0.1, seed=0, deadband=DeadbandConfig(l2r_signals="velocity")
     ).packet_rates()["l2r"]
     assert vel <= both
     with pytest.raises(ValueError):

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from netlfd.envs.writing import WritingTask
 from netlfd.teleop import (
     Channel,
     DeadbandConfig,
@@ -15,6 +16,8 @@ from netlfd.teleop import (
     dissipation_ratio,
     simulate,
 )
+
+LETTER = WritingTask()
 
 DT = 1e-3
 
@@ -48,7 +51,7 @@ CASES = [
 
 @pytest.mark.parametrize("name,delay,kw,per_axis", CASES, ids=[c[0] for c in CASES])
 def test_energy_invariant_every_tick(name, delay, kw, per_axis):
-    rec = simulate(participant=2, delay=delay, seed=5, **kw)
+    rec = simulate(LETTER, participant=2, delay=delay, seed=5, **kw)
     s = rec.signals
     nch = 3 if per_axis else 1
     e1, e2d = _observers(s["f_l_des"], s["v_l_est"], per_axis)
@@ -79,7 +82,7 @@ def test_energy_invariant_every_tick(name, delay, kw, per_axis):
 
 
 def test_pcs_off_dissipate_nothing():
-    rec = simulate(participant=2, delay=0.2, passivity=PassivityConfig(mode="off"), seed=1)
+    rec = simulate(LETTER, participant=2, delay=0.2, passivity=PassivityConfig(mode="off"), seed=1)
     assert rec["w1"].max() == 0.0 and rec["w2"].max() == 0.0
 
 
@@ -87,10 +90,12 @@ def test_energy_reflection_is_less_conservative_than_standard_tdpa():
     """Spec 4.3/4.9: standard TDPA dissipates a large share even without delay; ER much less."""
     er, std = [], []
     for seed in range(3):
-        er.append(dissipation_ratio(simulate(participant=seed, delay=0.0, seed=seed)))
+        er.append(dissipation_ratio(simulate(LETTER, participant=seed, delay=0.0, seed=seed)))
         std.append(
             dissipation_ratio(
-                simulate(participant=seed, delay=0.0, passivity=PassivityConfig(mode="tdpa"), seed=seed)
+                simulate(
+                    LETTER, participant=seed, delay=0.0, passivity=PassivityConfig(mode="tdpa"), seed=seed
+                )
             )
         )
     assert np.mean(er) < 0.5 * np.mean(std)
@@ -99,7 +104,9 @@ def test_energy_reflection_is_less_conservative_than_standard_tdpa():
 def test_rate_rises_with_delay_on_average_over_seeds():
     means = []
     for d in (0.0, 0.2, 0.5):
-        means.append(np.mean([dissipation_ratio(simulate(participant=p, delay=d, seed=p)) for p in range(4)]))
+        means.append(
+            np.mean([dissipation_ratio(simulate(LETTER, participant=p, delay=d, seed=p)) for p in range(4)])
+        )
     assert means[0] < means[1] < means[2]
 
 
@@ -116,6 +123,7 @@ def test_rate_rises_with_delay_on_average_over_seeds():
 )
 def test_energy_invariant_property(delay, dbp, loss, gamma, per_axis, mode, participant, seed):
     rec = simulate(
+        LETTER,
         participant=participant,
         delay=Channel(delay, loss_l2r=loss, loss_r2l=loss),
         deadband=DeadbandConfig(dbp=dbp),

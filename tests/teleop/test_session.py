@@ -5,6 +5,7 @@ import pytest
 
 from netlfd.envs.writing import WritingTask
 from netlfd.teleop import (
+    CONSTANT_DELAYS,
     DEMONSTRATION_COLUMNS,
     Channel,
     DeadbandConfig,
@@ -13,15 +14,19 @@ from netlfd.teleop import (
     SinusoidalDelay,
     _loop,
     simulate,
+    simulate_protocol,
 )
-from netlfd.teleop.session import build_inputs
+from netlfd.teleop.operator import PARTICIPANT_SPREAD
+from netlfd.teleop.session import build_inputs, trial_sequence
+
+LETTER = WritingTask()
 
 NO_DB = DeadbandConfig(dbp=0.0, floors=False)
 OFF = PassivityConfig(mode="off")
 
 
 def test_zero_delay_leader_displays_follower_force_one_tick_later():
-    rec = simulate(participant=0, delay=0.0, deadband=NO_DB, passivity=OFF, seed=2)
+    rec = simulate(LETTER, participant=0, delay=0.0, deadband=NO_DB, passivity=OFF, seed=2)
     ff, fl = rec["f_f"], rec["f_l"]
     ok = np.linalg.norm(ff[:-1], axis=1) < 3.3  # no saturation
     assert ok.mean() > 0.99
@@ -32,7 +37,7 @@ def test_zero_delay_leader_displays_follower_force_one_tick_later():
 @pytest.mark.parametrize("d", [0.05, 0.3])
 def test_constant_delay_line_is_exact(d):
     lag = round(d / 1e-3)
-    rec = simulate(participant=0, delay=d, deadband=NO_DB, seed=0)
+    rec = simulate(LETTER, participant=0, delay=d, deadband=NO_DB, seed=0)
     q = rec.meta["device"]["quantization"]
     xl_sent = np.round(rec["x_l"] / q) * q
     np.testing.assert_array_equal(rec["x_l_hat"][lag:], xl_sent[:-lag])
@@ -47,7 +52,7 @@ def test_constant_delay_line_is_exact(d):
 
 def test_time_varying_delay_and_loss_never_deliver_early():
     ch = Channel(SinusoidalDelay.netlfd(1), loss_l2r=0.3, loss_r2l=0.3, interruptions=((2.0, 3.0),))
-    rec = simulate(participant=1, delay=ch, seed=4)
+    rec = simulate(LETTER, participant=1, delay=ch, seed=4)
     for held, delay in (("held_l2r_tsend", "delay_l2r"), ("held_r2l_tsend", "delay_r2l")):
         ts = rec[held]
         got = ts >= 0
@@ -61,7 +66,7 @@ def test_time_varying_delay_and_loss_never_deliver_early():
 
 
 def test_kernel_equals_its_python_source():
-    args, _ = build_inputs(participant=3, delay=0.05, seed=7, max_duration=13.0)
+    args, _ = build_inputs(LETTER, participant=3, delay=0.05, seed=7, max_duration=13.0)
     short = list(args)
     short[-1] = np.zeros((400, _loop.N_COLS))
     ref = list(short)
@@ -73,7 +78,7 @@ def test_kernel_equals_its_python_source():
 
 
 def test_demonstration_columns_rate_and_content():
-    rec = simulate(participant=0, delay=0.1, seed=1)
+    rec = simulate(LETTER, participant=0, delay=0.1, seed=1)
     X = rec.demonstration(rate_hz=100)
     ticks = rec.demonstration_ticks(100)
     assert X.shape == (len(ticks), len(DEMONSTRATION_COLUMNS)) == (int(np.ceil(rec.n_ticks / 10)), 7)
@@ -90,10 +95,21 @@ def test_demonstration_columns_rate_and_content():
 def test_participant_population_is_seeded_and_in_range():
     a, b = Participant.sample(4), Participant.sample(4)
     assert a == b and Participant.sample(5) != a
-    pop = [Participant.sample(i) for i in range(50)]
-    tv = np.array([p.tau_v for p in pop])
-    assert tv.min() >= 0.15 and tv.max() <= 0.25 and tv.std() > 0.01
+    assert Participant.sample(4, population_seed=1) != a
+    pop = [Participant.sample(i) for i in range(200)]
+    for name, (kind, lo, hi) in PARTICIPANT_SPREAD.items():
+        v = np.array([getattr(p, name) for p in pop])
+        assert v.min() >= lo and v.max() <= hi, name
+        if kind == "uniform":  # spread over the whole range, not clustered at its middle
+            assert np.quantile(v, 0.1) < lo + 0.2 * (hi - lo) and np.quantile(v, 0.9) > hi - 0.2 * (hi - lo)
+        else:  # a log-normal +-20 % spread about the default
+            default = getattr(Participant(), name)
+            assert 0.08 < np.std(np.log(v / default)) < 0.25, name
     assert Participant.from_dict(a.to_dict()) == a
+    with pytest.raises(ValueError, match="index"):
+        Participant.sample(2.5)
+    with pytest.raises(ValueError, match="e_stop"):
+        Participant(e_stop=0.5e-3)
 
 
 def test_simulated_demonstration_is_a_letter_c():
@@ -119,9 +135,13 @@ def test_simulated_demonstration_is_a_letter_c():
         {"passivity": PassivityConfig},
         {"task": "C"},
         {"participant": -1},
+        {"participant": 2.5},
+        {"seed": -1},
+        {"belief": float("nan")},
     ],
 )
 def test_bad_simulate_inputs(kw):
+    kw = {"task": LETTER} | kw
     with pytest.raises(ValueError):
         simulate(**kw)
 
@@ -129,7 +149,7 @@ def test_bad_simulate_inputs(kw):
 def test_recording_rejects_mismatched_signals():
     from netlfd.data import Recording
 
-    rec = simulate(participant=0, delay=0.0, seed=0)
+    rec = simulate(LETTER, participant=0, delay=0.0, seed=0)
     sig = dict(rec.signals)
     sig["f_l"] = sig["f_l"][:-3]
     with pytest.raises(ValueError, match="f_l"):
@@ -145,15 +165,37 @@ def test_recording_rejects_mismatched_signals():
         Recording(sig, rec.dt, rec.meta).demonstration()
 
 
-def test_protocol_sets():
-    from netlfd.teleop import CONSTANT_DELAYS, simulate_protocol
+def test_trial_sequence_is_blocked_and_randomised():
+    seqs = [trial_sequence(seed) for seed in range(40)]
+    for seq in seqs:
+        assert [t["order"] for t in seq] == list(range(1, 11))
+        assert [t["experiment"] for t in seq] == ["constant"] * 7 + ["time_varying"] * 3
+        assert sorted(t["delay"] for t in seq[:7]) == sorted(CONSTANT_DELAYS)
+        assert sorted(t["label"] for t in seq[7:]) == ["tv0", "tv1", "tv2"]
+    firsts = {seq[0]["label"] for seq in seqs}
+    assert len(firsts) >= 5  # the order really varies between participants
+    assert trial_sequence(3) == trial_sequence(3)
+    for bad in ({"delays": ()} | {"n_time_varying": 0}, {"delays": (0.1, 0.1)}, {"n_time_varying": 1.5}):
+        with pytest.raises(ValueError):
+            trial_sequence(0, **bad)
 
-    const = simulate_protocol(2, "constant", delays=(0.0, 0.3), seed=1)
-    assert [r.label for r in const] == ["d0", "d0.3"]
-    assert [r.mean_delay() for r in const] == pytest.approx([0.0, 0.3])
-    assert CONSTANT_DELAYS == (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
-    tv = simulate_protocol(2, "time_varying", seed=1)
-    phases = [r.meta["channel"]["forward"]["phase"] for r in tv]
-    np.testing.assert_allclose(phases, [0.0, 0.7 * np.pi, 1.4 * np.pi])
+
+def test_protocol_carries_the_belief_in_trial_order():
+    recs = simulate_protocol(LETTER, 2, delays=(0.0, 0.3, 0.5), n_time_varying=2, seed=1)
+    assert [r.meta["order"] for r in recs] == [1, 2, 3, 4, 5]
+    assert [r.meta["experiment"] for r in recs] == ["constant"] * 3 + ["time_varying"] * 2
+    expected = [t["label"] for t in trial_sequence(1, delays=(0.0, 0.3, 0.5), n_time_varying=2)]
+    assert [r.label for r in recs] == expected
+    assert recs[0].meta["belief_start"] == 0.0  # the warm-up at d = 0 leaves no belief
+    for prev, nxt in zip(recs, recs[1:], strict=False):
+        assert nxt.meta["belief_start"] == prev.meta["belief_end"]
+        assert nxt["delay_belief"][0] == pytest.approx(prev.meta["belief_end"], abs=1e-4)  # one tick on
+    phases = sorted(r.meta["channel"]["forward"]["phase"] for r in recs[3:])
+    np.testing.assert_allclose(phases, [0.0, 0.7 * np.pi])
+    only_tv = simulate_protocol(LETTER, 2, delays=(0.0, 0.3, 0.5), n_time_varying=2, seed=1,
+                                experiments=("time_varying",))  # fmt: skip
+    np.testing.assert_array_equal(only_tv[0]["x_f"], recs[3]["x_f"])
     with pytest.raises(ValueError):
-        simulate_protocol(2, "other")
+        simulate_protocol(LETTER, 2, experiments=("other",))
+    with pytest.raises(ValueError, match="belief"):
+        simulate_protocol(LETTER, 2, belief=0.3)

@@ -1,4 +1,4 @@
-"""``netlfd teleop simulate|weights``: simulate a demonstration; print Table-I weights of recordings."""
+"""``netlfd teleop simulate|weights|population``: one demonstration, Table-I weights, a population."""
 
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ def simulate_cmd(
     ),
     demo: int = typer.Option(0, help="Demonstration index j (sine phase 0.7 pi j)."),
     participant: int = typer.Option(0, help="Participant index of the seeded population."),
-    seed: int = typer.Option(0, help="Seed of this demonstration."),
+    seed: int = typer.Option(0, help="Seed of this demonstration (>= 0)."),
+    belief: float = typer.Option(0.0, help="Operator's delay belief at the start, s (0 = after warm-up)."),
     dbp: float = typer.Option(0.15, help="Deadband parameter in [0, 1)."),
     passivity: str = typer.Option("tdpa_er", help="tdpa_er | tdpa | off."),
     out: Path = typer.Option(Path("demo.h5"), help="HDF5 file to write."),
@@ -27,10 +28,14 @@ def simulate_cmd(
 ) -> None:
     """Simulate one letter-writing demonstration and write it (HDF5) with a PNG of it."""
     from netlfd.data import save_recording
+    from netlfd.envs.writing import WritingTask
+    from netlfd.plots.recording import plot_recording
     from netlfd.teleop import DeadbandConfig, PassivityConfig, SinusoidalDelay, simulate
-    from netlfd.teleop.figure import plot_recording
     from netlfd.teleop.passivity import dissipation_ratio
 
+    for path, option in ((out, "--out"), (png, "--png")):
+        if path is not None and not path.parent.is_dir():
+            raise typer.BadParameter(f"the folder {path.parent} does not exist", param_hint=option)
     try:
         if profile == "constant":
             d = delay
@@ -40,8 +45,10 @@ def simulate_cmd(
         else:
             raise ValueError(f"--profile must be 'constant' or 'sine', got {profile!r}")
         rec = simulate(
+            WritingTask(),
             participant=participant,
             delay=d,
+            belief=belief,
             seed=seed,
             deadband=DeadbandConfig(dbp=dbp),
             passivity=PassivityConfig(mode=passivity),
@@ -74,6 +81,8 @@ def weights_cmd(
     from netlfd.quality import weight_table
     from netlfd.quality.weights import METRIC_TITLES
 
+    if csv is not None and not csv.parent.is_dir():
+        raise typer.BadParameter(f"the folder {csv.parent} does not exist", param_hint="--csv")
     try:
         recs = [r for f in files for r in load_recordings(f)]
         block_s: float | None | str = "auto" if block == "auto" else None if block == "none" else float(block)
@@ -91,3 +100,25 @@ def weights_cmd(
     Console().print(table)
     if csv is not None:
         typer.echo(f"wrote {wt.to_csv(csv)}")
+
+
+@teleop_app.command("population")
+def population_cmd(
+    participants: int = typer.Option(18, help="Simulated participants."),
+    seed: int = typer.Option(0, help="Population seed (participants and their sessions)."),
+    out: Path = typer.Option(Path("results/population"), help="Results folder (resumable)."),
+    workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
+    scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
+) -> None:
+    """Simulate a population doing the letter protocol; write demos.csv and the Sec. 6.6 checks."""
+    from netlfd.studies.population import PopulationConfig, run_population
+
+    cfg = PopulationConfig(participants=participants, seed=seed)
+    try:
+        cfg.check()
+        report = run_population(cfg, out, workers=workers, scheduler=scheduler)
+    except ValueError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from err
+    typer.echo(report.read_text())
+    typer.echo(f"results written to {Path(out).resolve()}")

@@ -19,6 +19,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from netlfd.teleop.task import ENV_KINDS, TeleopTask
+
 __all__ = ["WritingTask", "minimum_jerk"]
 
 
@@ -223,6 +225,35 @@ class WritingTask:
     def intensity(self, fn: np.ndarray) -> np.ndarray:
         """Pencil intensity ``I = clip(F_n / f_sat, 0, 1)`` (0 white, 1 black); shape like ``fn``."""
         return np.clip(np.asarray(fn, dtype=float) / self.f_sat, 0.0, 1.0)
+
+    # --- what the teleoperation loop is given ------------------------------------------------------------
+    def teleop_task(self, n: int = 1001) -> TeleopTask:
+        """The letter as the teleoperation loop and its operator see it.
+
+        The outline drawn on the left surface, the reference force (the right surface's grey), the penalty
+        plane, and the success rule of a demonstration: the operator reached the end of the letter and
+        lifted the pencil within the time limit, having written on the paper.
+        """
+        s = np.linspace(0.0, 1.0, int(n))
+        env = np.array(
+            [ENV_KINDS["plane"], self.surface_z, self.k_env, self.b_env, self.mu, self.v_s, self.f_sat,
+             self.f_deposit]
+        )  # fmt: skip
+        return TeleopTask(
+            outline=self.path(s),
+            force=self.force(s),
+            environment=env,
+            start=self.start_position(),
+            kind="writing",
+            params=self.to_dict(),
+            success=self.demonstration_succeeded,
+        )
+
+    def demonstration_succeeded(self, recording) -> bool:
+        """A letter demonstration succeeds when it completed and wrote on the paper."""
+        return bool(recording.meta.get("completed", False)) and bool(
+            np.any(np.asarray(recording["f_n"]) > self.f_deposit)
+        )
 
     # --- serialisation --------------------------------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -494,34 +494,38 @@ def reproduce(skill: LetterSkill, task=None, gains: ReproductionGains | None = N
 
 
 # -- one work unit -------------------------------------------------------------------------------------
-def _demo_seed(cfg: LetterStudyConfig, participant: int, experiment: str) -> int:
-    return 2 * (cfg.seed * 1000 + participant) + EXPERIMENTS.index(experiment)
-
-
 def simulate_demonstrations(cfg: LetterStudyConfig, participant: int, experiment: str) -> tuple[list, list]:
     """The teleoperated demonstrations of one participant in one experiment.
+
+    The participant performs its whole session (warm-up, the constant-delay block, then the time-varying
+    block, each in its own random order, the delay belief carried from trial to trial); the experiment's
+    block is returned.
 
     Returns
     -------
     learned : list of Recording
-        The demonstrations that are learned (constant: ``learn_delays``; time-varying: all).
+        The demonstrations that are learned (constant: ``learn_delays``, in delay order; time-varying: all).
     scored : list of Recording
-        Every demonstration recorded (constant: also ``scatter_delays``), for the demonstration scatter.
+        Every demonstration of the block (constant: also ``scatter_delays``), for the demonstration scatter.
     """
+    from netlfd.envs.writing import WritingTask
     from netlfd.teleop import simulate_protocol
 
-    seed = _demo_seed(cfg, participant, experiment)
-    if experiment == "constant":
-        delays = tuple(float(d) for d in (*cfg.learn_delays, *cfg.scatter_delays))
-        recs = simulate_protocol(participant, "constant", delays=delays, seed=seed, population_seed=cfg.seed)
-        return recs[: len(cfg.learn_delays)], recs
+    delays = tuple(float(d) for d in (*cfg.learn_delays, *cfg.scatter_delays))
     recs = simulate_protocol(
+        WritingTask(),
         participant,
-        "time_varying",
+        delays=delays,
         n_time_varying=cfg.n_time_varying,
-        seed=seed,
+        seed=cfg.seed * 1000 + participant,
         population_seed=cfg.seed,
+        experiments=(experiment,),
     )
+    if experiment == "constant":
+        by_delay = {float(r.label[1:]): r for r in recs}
+        learned = [by_delay[float(d)] for d in cfg.learn_delays]
+        return learned, learned + [by_delay[float(d)] for d in cfg.scatter_delays]
+    recs = sorted(recs, key=lambda r: r.label)
     return recs, recs
 
 

@@ -7,12 +7,19 @@ here for the same reason; :mod:`netlfd.teleop.session` fills the former and read
 Order within one tick ``k`` (Sec. 9 of the specification):
 
 * leader: receive R2L -> ``F_l* = sat(-F_f_hat)`` -> observers ports 1/2 -> PC1 -> saturation -> operator
-  (perception, planning, arm) -> leader dynamics -> deadband on ``(x_l, v_l)`` -> send L2R;
+  (perception, delay belief, move-and-wait correction, pace, force loop, co-contraction, arm) -> leader
+  dynamics -> deadband on ``(x_l, v_l)`` -> send L2R;
 * follower: receive L2R -> PD ``F_f`` -> observers ports 3/4 -> PC2 -> TDPA-ER grant -> VE contact ->
   saturation -> follower dynamics -> deadband on ``F_f`` -> send R2L.
 
 Signals logged at tick ``k`` are the states at the start of the tick and the forces computed during it.
 A packet sent at tick ``k`` carries the values logged at row ``k``; receivers read them from the log.
+
+The operator (Sec. 6 v2.1 of the specification; parameters in :mod:`netlfd.teleop.operator`) sees the
+follower only on the delayed video (``T_vis + tau_v``) and through the displayed force (``tau_h``): the
+signed cross-track distance of the seen pen to the nearest outline point, and the stroke's grey. Its delay
+belief relaxes (``tau_adapt``) toward ``rho`` times the lag it observes at the approach and at each
+sub-movement onset; gains, waits and pace come from that belief, never from the channel's delay.
 """
 
 from __future__ import annotations
@@ -46,52 +53,60 @@ PARAMS = (
     "v_eps",
     "per_axis",
     "damp_max",
-    "z_s",
-    "k_env",
-    "b_env",
-    "mu",
-    "v_s",
-    "f_sat",
-    "f_deposit",
+    "visual_delay",  # 1: the video of the remote side suffers the R2L delay, 0: local screen
+    "hold_end",  # s after lift-off start at which the demonstration ends
+    "db_position",  # 1: the L2R deadband also triggers on position (OR with velocity), 0: velocity only
+    # operator (Participant fields, Sec. 6.5)
     "tau_v",
     "tau_h",
     "tau_p",
     "t_n",
-    "m_h",
+    "t_plan",
+    "e_th",
+    "e_stop",
+    "t_sub",
+    "t_r",
+    "patience",
+    "stall_timeout",
+    "tau_adapt",
+    "belief_share",
+    "lag_perception_sd",
+    "d_0",
+    "d_g",
     "k_h",
     "b_h",
-    "k_hz",
-    "b_hz",
-    "k_c0",
-    "lam_c",
-    "k_z0",
-    "phi_m",
+    "cocontraction_gain",
+    "osc_force",
+    "osc_position",
     "w_h",
+    "weber",
+    "remnant_ratio",
     "sigma_sdn",
-    "sigma_sin",
-    "sigma_w",
-    "sigma_0f",
-    "sigma_0x",
-    "t_nom",
-    "e_0",
-    "f_0",
+    "sigma_ind",
+    "m_h",
     "v_app",
     "f_contact",
     "tau_lift",
-    "b_ff",
-    "visual_delay",  # 1: the VE video suffers the R2L delay, 0: local screen
-    "hold_end",  # s after lift-off start at which the demonstration ends
-    "db_position",  # 1: the L2R deadband also triggers on position (OR with velocity), 0: velocity only
+    "crossover",
+    "integral_limit",
+    # per demonstration (TrialState)
+    "k_loop_hat",  # loop stiffness learned at the warm-up times this demonstration's error, N/m
+    "belief0",  # delay belief at the start, s
 )
 P = {name: i for i, name in enumerate(PARAMS)}
 N_PARAMS = len(PARAMS)
 _DT, _NSUB, _KP, _KD, _FMAX, _MDEV, _BDEV, _FCOUL, _VCOUL, _QUANT, _VWIN = range(11)
 _DBP, _FLOORS, _XFL, _VFL, _FFL, _DETH, _PCMODE, _GAMMA, _VEPS, _PERAXIS, _DMAX = range(11, 22)
-_ZS, _KENV, _BENV, _MU, _VS, _FSAT, _FDEP = range(22, 29)
-_TAUV, _TAUH, _TAUP, _TN, _MH, _KH, _BH, _KHZ, _BHZ, _KC0, _LAMC, _KZ0, _PHIM, _WH = range(29, 43)
-_SSDN, _SSIN, _SW, _S0F, _S0X, _TNOM, _E0, _F0, _VAPP, _FCON, _TLIFT, _BFF, _VISD, _HOLD = range(43, 57)
-_DBPOS = 57
-assert N_PARAMS == 58
+_VISD, _HOLD, _DBPOS = range(22, 25)
+_TAUV, _TAUH, _TAUP, _TN, _TPLAN, _ETH, _ESTOP, _TSUB, _TR, _KAPPA, _STALL = range(25, 36)
+_TADAPT, _RHO, _LAGSD, _D0, _DG, _KH, _BH, _CCG, _OSCF, _OSCX, _WH, _WEBER = range(36, 48)
+_REM, _SSDN, _SIND, _MH, _VAPP, _FCON, _TLIFT, _XOVER, _ILIM, _KLOOP, _BEL0 = range(48, 59)
+assert N_PARAMS == 59
+
+# environment (layout netlfd.teleop.task.ENV_PARAMS)
+_EKIND, _EZS, _EKENV, _EBENV, _EMU, _EVS, _EFSAT, _EFDEP = range(8)
+# path table columns: the outline on the screen, its normal, the remembered plan and force profile
+PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered")
 
 # --- per-tick log -------------------------------------------------------------------------------------------
 # (name, width, unit, description)
@@ -133,11 +148,18 @@ SIGNALS: tuple[tuple[str, int, str, str], ...] = (
     ("sent_r2l", 1, "1", "1 if the follower sent a packet at this tick"),
     ("held_l2r_tsend", 1, "s", "send time of the L2R packet held at the follower (-1: initial value)"),
     ("held_r2l_tsend", 1, "s", "send time of the R2L packet held at the leader (-1: initial value)"),
-    ("progress", 1, "1", "operator's path progress s in [0, 1]"),
+    ("progress", 1, "1", "operator's planned progress s in [0, 1]"),
+    ("progress_seen", 1, "1", "progress of the outline point nearest to the seen pen"),
+    ("e_perp", 1, "m", "perceived signed cross-track error of the seen pen (remnant included)"),
+    ("delay_belief", 1, "s", "operator's belief of the one-way delay"),
+    ("correction", 2, "m", "operator's accumulated visual correction of the hand (x, y)"),
+    ("submovement", 1, "1", "1 while a corrective sub-movement is in flight"),
+    ("waiting", 1, "1", "1 while the operator waits for a correction's consequences"),
+    ("stalled", 1, "1", "1 while the pace is stopped by a large perceived error"),
+    ("cocontraction", 1, "1", "factor on the arm's stiffness and damping"),
     ("z_int", 1, "m", "operator's intended stylus height"),
     ("x_eq", 3, "m", "operator's arm equilibrium point"),
-    ("k_c", 1, "1/s", "visual correction gain after crossover regression"),
-    ("k_z", 1, "m/(N s)", "force-regulation gain after crossover regression"),
+    ("k_z", 1, "m/(N s)", "force-loop proportional gain from the believed round trip"),
     ("phase", 1, "1", "operator phase: 0 approach, 1 writing, 2 lift-off"),
     ("f_perceived", 1, "N", "operator's fused normal-force estimate"),
 )
@@ -187,9 +209,16 @@ C_SR2L = OFFSET["sent_r2l"]
 C_HL2R = OFFSET["held_l2r_tsend"]
 C_HR2L = OFFSET["held_r2l_tsend"]
 C_S = OFFSET["progress"]
+C_SSEEN = OFFSET["progress_seen"]
+C_EPERP = OFFSET["e_perp"]
+C_BELIEF = OFFSET["delay_belief"]
+C_CORR = OFFSET["correction"]
+C_SUB = OFFSET["submovement"]
+C_WAIT = OFFSET["waiting"]
+C_STALL = OFFSET["stalled"]
+C_CC = OFFSET["cocontraction"]
 C_ZINT = OFFSET["z_int"]
 C_XEQ = OFFSET["x_eq"]
-C_KC = OFFSET["k_c"]
 C_KZ = OFFSET["k_z"]
 C_PHASE = OFFSET["phase"]
 C_FHAT = OFFSET["f_perceived"]
@@ -296,18 +325,75 @@ def _pc(f, v, c, per_axis, bound, active, v_eps, dt, dmax, e_out, w, pend):
 
 
 @njit(cache=True)
-def _path_at(path, s):
+def _path_at(path, s, col):
+    """Column ``col`` of the path table at progress ``s`` (linear interpolation)."""
     n = path.shape[0]
     u = min(max(s, 0.0), 1.0) * (n - 1)
     i = int(u)
     if i >= n - 1:
         i = n - 2
     a = u - i
-    return (
-        path[i, 0] + a * (path[i + 1, 0] - path[i, 0]),
-        path[i, 1] + a * (path[i + 1, 1] - path[i, 1]),
-        path[i, 2] + a * (path[i + 1, 2] - path[i, 2]),
-    )
+    return path[i, col] + a * (path[i + 1, col] - path[i, col])
+
+
+@njit(cache=True)
+def _nearest(path, px, py, i0, window):
+    """Nearest outline point to ``(px, py)``: ``(index, progress, signed cross-track distance)``.
+
+    Searches vertices ``i0 +- window`` (all of them when ``i0 < 0``), then projects onto the two segments
+    beside the nearest vertex; the sign is that of the outline normal (columns 2-3).
+    """
+    n = path.shape[0]
+    lo, hi = 0, n
+    if i0 >= 0:
+        lo = max(0, i0 - window)
+        hi = min(n, i0 + window + 1)
+    best = -1
+    bd = 1e300
+    for i in range(lo, hi):
+        d = (path[i, 0] - px) ** 2 + (path[i, 1] - py) ** 2
+        if d < bd:
+            bd = d
+            best = i
+    u_best = float(best)
+    bd = 1e300
+    for j in (best - 1, best):
+        if j < 0 or j >= n - 1:
+            continue
+        ax, ay = path[j, 0], path[j, 1]
+        bx, by = path[j + 1, 0] - ax, path[j + 1, 1] - ay
+        a = ((px - ax) * bx + (py - ay) * by) / (bx * bx + by * by)
+        a = min(max(a, 0.0), 1.0)
+        d = (ax + a * bx - px) ** 2 + (ay + a * by - py) ** 2
+        if d < bd:
+            bd = d
+            u_best = j + a
+    s = u_best / (n - 1)
+    qx = _path_at(path, s, 0)
+    qy = _path_at(path, s, 1)
+    nx = _path_at(path, s, 2)
+    ny = _path_at(path, s, 3)
+    return best, s, (px - qx) * nx + (py - qy) * ny
+
+
+@njit(cache=True)
+def _minjerk(tau):
+    if tau <= 0.0:
+        return 0.0
+    if tau >= 1.0:
+        return 1.0
+    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+
+
+@njit(cache=True)
+def _sos_step(sos, z, x):
+    """One sample of a second-order-sections filter (direct form II transposed, as scipy's sosfilt)."""
+    for j in range(sos.shape[0]):
+        y = sos[j, 0] * x + z[j, 0]
+        z[j, 0] = sos[j, 1] * x - sos[j, 4] * y + z[j, 1]
+        z[j, 1] = sos[j, 2] * x - sos[j, 5] * y
+        x = y
+    return x
 
 
 @njit(cache=True)
@@ -321,21 +407,29 @@ def _integrate(x, v, f, mass, b, fc, vc, h, nsub):
 
 # --- the loop -----------------------------------------------------------------------------------------------
 @njit(cache=True)
-def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise, x0, log):
+def run_session(
+    par, path, env, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise, lag_draws, osc_sos, x0, log
+):
     """Simulate up to ``log.shape[0]`` ticks; returns the number of ticks used.
 
     Parameters
     ----------
     par : (N_PARAMS,) float64
         Parameters, layout :data:`PARAMS`.
-    path : (Np, 3) float64
-        Reference letter table ``(x, y, F_ref)`` at uniform progress ``s``.
+    path : (Np, 7) float64
+        Outline and plan table at uniform progress ``s``, columns :data:`PATH_COLUMNS`.
+    env : (8,) float64
+        Environment, layout :data:`netlfd.teleop.task.ENV_PARAMS`.
     delay_l2r, delay_r2l : (T,) float64
         Delay (s) of a packet sent at each tick.
     arrival_l2r, arrival_r2l : (T,) int64
         Processing tick of a packet sent at each tick, ``-1`` if it is lost.
     noise : (13, T) float64
         Operator noise (:data:`netlfd.teleop.operator.NOISE_COLUMNS`).
+    lag_draws : (L,) float64
+        Standard normal draws, one per lag observation of the operator.
+    osc_sos : (n_sections, 6) float64
+        Band-pass (2-8 Hz) of the operator's oscillation detector, second-order sections.
     x0 : (3,) float64
         Start position of both devices, m.
     log : (T, N_COLS) float64
@@ -355,24 +449,21 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
     gamma, veps, dmax = par[_GAMMA], par[_VEPS], par[_DMAX]
     per_axis = par[_PERAXIS] > 0.5
     nch = 3 if per_axis else 1
-    zs, kenv, benv, mu, vs, fsat, fdep = (
-        par[_ZS],
-        par[_KENV],
-        par[_BENV],
-        par[_MU],
-        par[_VS],
-        par[_FSAT],
-        par[_FDEP],
-    )
-    tau_v, tau_h, tau_p, t_n, m_h = par[_TAUV], par[_TAUH], par[_TAUP], par[_TN], par[_MH]
-    k_h, b_h, k_hz, b_hz = par[_KH], par[_BH], par[_KHZ], par[_BHZ]
-    k_c0, lam_c, k_z0, phi_m, w_h = par[_KC0], par[_LAMC], par[_KZ0], par[_PHIM], par[_WH]
-    s_sdn, s_sin, s_w, s_0f, s_0x = par[_SSDN], par[_SSIN], par[_SW], par[_S0F], par[_S0X]
-    t_nom, e_0, f_0, v_app, f_con = par[_TNOM], par[_E0], par[_F0], par[_VAPP], par[_FCON]
-    tau_lift, b_ff, visd, hold_end = par[_TLIFT], par[_BFF], par[_VISD] > 0.5, par[_HOLD]
-    db_pos = par[_DBPOS] > 0.5
+    visd, hold_end, db_pos = par[_VISD] > 0.5, par[_HOLD], par[_DBPOS] > 0.5
+    zs, kenv, benv, mu, vs = env[_EZS], env[_EKENV], env[_EBENV], env[_EMU], env[_EVS]
+    fsat, fdep = env[_EFSAT], env[_EFDEP]
+    tau_v, tau_h, t_n, t_plan = par[_TAUV], par[_TAUH], par[_TN], par[_TPLAN]
+    e_th, e_stop, t_sub, t_r, kappa = par[_ETH], par[_ESTOP], par[_TSUB], par[_TR], par[_KAPPA]
+    t_stall, tau_adapt, rho, lag_sd = par[_STALL], par[_TADAPT], par[_RHO], par[_LAGSD]
+    d_0, d_g, k_h, b_h, cc_gain = par[_D0], par[_DG], par[_KH], par[_BH], par[_CCG]
+    osc_f, osc_x, w_h, weber, rem = par[_OSCF], par[_OSCX], par[_WH], par[_WEBER], par[_REM]
+    s_sdn, s_ind, m_h, v_app, f_con = par[_SSDN], par[_SIND], par[_MH], par[_VAPP], par[_FCON]
+    tau_lift, xover, ilim, k_loop = par[_TLIFT], par[_XOVER], par[_ILIM], par[_KLOOP]
     n_h = int(round(tau_h / dt))
     m_l = mdev + m_h
+    n_lag = lag_draws.shape[0]
+    z_osc_f = np.zeros((osc_sos.shape[0], 2))
+    z_osc_e = np.zeros((osc_sos.shape[0], 2))
 
     # device states
     xl = x0.copy()
@@ -414,19 +505,44 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
     slot_l2r = np.full(n + 1, -1, dtype=np.int64)
     slot_r2l = np.full(n + 1, -1, dtype=np.int64)
     # operator state
+    belief = par[_BEL0]
+    lag_obs = belief / rho if rho > 0.0 else 0.0
+    i_lag = 0
+    plan_clock = 0.0
     s = 0.0
+    i_near = -1
     cx = 0.0
     cy = 0.0
+    sub_on = False
+    sub_t0 = 0.0
+    sub_dx = 0.0
+    sub_dy = 0.0
+    sub_cx0 = 0.0
+    sub_cy0 = 0.0
+    wait_until = 0.0
+    stall_time = 0.0
+    stall_override = False
+    ms_e = 0.0
+    ms_f = 0.0
+    osc_ms_f = 0.0
+    osc_ms_e = 0.0
+    osc_time = 0.0
+    cc = 1.0
     xeq = x0.copy()
+    xint = x0.copy()
     z_int = x0[2]
     z_up = x0[2]
+    z_pi = 0.0
+    z_ref = x0[2]
+    i_f = 0.0
+    k_z = 0.0
     phase = 0
+    t_contact = -1.0
     t_lift = 0.0
     # scratch
     fdes = np.zeros(3)
     fl = np.zeros(3)
     fh = np.zeros(3)
-    xint = np.zeros(3)
     ff = np.zeros(3)
     fc = np.zeros(3)
     fenv = np.zeros(3)
@@ -464,43 +580,83 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
             _pc(fl, vle, c, per_axis, gh[c], pc_on, veps, dt, dmax, e2o, w1, pend1)
         _sat(fl, fmax)
 
-        # ---- operator: perception ----
+        # ---- operator: perception (delayed video and force; never the simulator's delay) ----
         d_f = delay_l2r[k]
-        d_b = delay_r2l[k]
-        t_vis = d_b if visd else 0.0
+        t_vis = delay_r2l[k] if visd else 0.0
         kv = k - int(round((t_vis + tau_v) / dt))
         if kv >= 0:
-            xpx = log[kv, C_XF]
-            xpy = log[kv, C_XF + 1]
-            ipen = log[kv, C_INT]
-            svis = log[kv, C_S]
+            pen_x = log[kv, C_XF]
+            pen_y = log[kv, C_XF + 1]
+            grey = log[kv, C_INT]
         else:
-            xpx = x0[0]
-            xpy = x0[1]
-            ipen = 0.0
-            svis = 0.0
-        xpx += s_0x * noise[2, k]
-        xpy += s_0x * noise[3, k]
+            pen_x = x0[0]
+            pen_y = x0[1]
+            grey = 0.0
+        i_near, s_seen, e_perp = _nearest(path, pen_x, pen_y, i_near, 40)
         kh = k - n_h
-        fhap = log[kh, C_FL + 2] if kh >= 0 else 0.0
-        fhat = w_h * (fhap * (1.0 + s_w * noise[0, k]) + s_0f * noise[1, k]) + (1.0 - w_h) * fsat * ipen
-        k_c = min(k_c0, phi_m / (tau_v + t_vis + tau_p))
-        k_z = min(k_z0, phi_m / ((tau_h + d_f + d_b + 0.1) * k_hz))
-        pvx, pvy, _fv = _path_at(path, svis)
-        px, py, fd = _path_at(path, s)
-        e_pos = math.sqrt((pvx - xpx) ** 2 + (pvy - xpy) ** 2)
-        e_f = abs(fd - fhat)
-        # ---- operator: planning ----
+        f_hap = log[kh, C_FL + 2] if kh >= 0 else 0.0
+        f_hat = w_h * f_hap * (1.0 + weber * noise[0, k]) + (1.0 - w_h) * fsat * grey * (
+            1.0 + weber * noise[1, k]
+        )
+        ms_e += (e_perp * e_perp - ms_e) * dt
+        e_seen = e_perp + rem * math.sqrt(ms_e) * noise[2, k]
+        f_goal = _path_at(path, s, 6)
+        e_f = f_goal - f_hat
+        ms_f += (e_f * e_f - ms_f) * dt
+        e_f += rem * math.sqrt(ms_f) * noise[3, k]
+        # ---- operator: delay belief (lag between own motion onset and seen pen onset, incomplete) ----
+        if k == 0:
+            lag_obs = max(0.0, 0.5 * (d_f + t_vis) * (1.0 + lag_sd * lag_draws[i_lag % n_lag]))
+            i_lag += 1
+        belief += (rho * lag_obs - belief) * dt / tau_adapt
+        # ---- operator: intermittent visual correction (move and wait) ----
+        if sub_on:
+            a = _minjerk((t - sub_t0) / t_sub)
+            cx = sub_cx0 + a * sub_dx
+            cy = sub_cy0 + a * sub_dy
+            if t - sub_t0 >= t_sub:
+                sub_on = False
+                wait_until = t + t_r + kappa * (2.0 * belief + tau_v)
+        elif phase < 2 and t >= wait_until and abs(e_seen) > e_th:
+            gain = 1.0 / (1.0 + belief / d_g)
+            nx = _path_at(path, s_seen, 2)
+            ny = _path_at(path, s_seen, 3)
+            sub_on = True
+            sub_t0 = t
+            sub_cx0 = cx
+            sub_cy0 = cy
+            sub_dx = -gain * e_seen * nx
+            sub_dy = -gain * e_seen * ny
+            lag_obs = max(0.0, 0.5 * (d_f + t_vis) * (1.0 + lag_sd * lag_draws[i_lag % n_lag]))
+            i_lag += 1
+        # ---- operator: pace, force loop, phases ----
+        stalled = False
         done = False
         if phase == 0:
             z_int -= v_app * dt
-            if fhat > f_con:
+            if f_hat > f_con:
                 phase = 1
-                z_int -= b_ff * fd / k_hz
+                t_contact = t
+                z_ref = z_int
         elif phase == 1:
-            s += dt / t_nom / (1.0 + (e_pos / e_0) ** 2 + (e_f / f_0) ** 2)
-            z_int -= k_z * (fd - fhat) * dt
-            if s >= 1.0:
+            if abs(e_seen) >= e_stop and not stall_override:
+                stall_time += dt
+                if stall_time >= t_stall:
+                    stall_override = True
+                else:
+                    stalled = True
+            elif abs(e_seen) < e_stop:
+                stall_time = 0.0
+                stall_override = False
+            if not stalled:
+                plan_clock += dt / (1.0 + belief / d_0)
+            s = _minjerk(plan_clock / t_plan)
+            omega = xover / (tau_h + 2.0 * belief + t_n)
+            k_z = omega / k_loop
+            i_f = min(max(i_f + e_f * dt, -ilim), ilim)
+            z_pi -= (k_z * e_f + k_z * omega / 4.0 * i_f) * dt
+            z_int = z_ref + z_pi - f_goal / k_loop
+            if plan_clock >= t_plan:
                 s = 1.0
                 phase = 2
                 t_lift = t
@@ -508,20 +664,34 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
             z_int += (z_up - z_int) * dt / tau_lift
             if t - t_lift >= hold_end:
                 done = True
-        cx += dt * (k_c * (pvx - xpx) - lam_c * cx)
-        cy += dt * (k_c * (pvy - xpy) - lam_c * cy)
-        # ---- operator: arm ----
-        xint[0] = px + cx
-        xint[1] = py + cy
+        # ---- operator: co-contraction against perceived oscillation ----
+        # 2-8 Hz band, then an rms over 0.25 s
+        bp_f = _sos_step(osc_sos, z_osc_f, f_hat)
+        bp_e = _sos_step(osc_sos, z_osc_e, e_perp)
+        osc_ms_f += (bp_f * bp_f - osc_ms_f) * dt / 0.25
+        osc_ms_e += (bp_e * bp_e - osc_ms_e) * dt / 0.25
+        if (
+            t_contact >= 0.0
+            and t - t_contact > 0.5
+            and (osc_ms_f > osc_f * osc_f or osc_ms_e > osc_x * osc_x)
+        ):
+            osc_time += dt
+        else:
+            osc_time = 0.0
+        if osc_time >= 0.5:
+            cc = min(cc_gain, cc + dt / 0.2 * (cc_gain - 1.0))
+        else:
+            cc = max(1.0, cc - dt / 2.0 * (cc_gain - 1.0))
+        # ---- operator: arm (equilibrium point through t_n, execution noise, impedance) ----
+        xint[0] = _path_at(path, s, 4) + cx
+        xint[1] = _path_at(path, s, 5) + cy
         xint[2] = z_int
         for i in range(3):
-            xeq_dot = (xint[i] - xeq[i]) / t_n
+            v_cmd = (xint[i] - xeq[i]) / t_n
+            xeq_dot = v_cmd * (1.0 + s_sdn * noise[4 + i, k])
             xeq[i] += dt * xeq_dot
-            if i < 2:
-                fh[i] = k_h * (xeq[i] - xl[i]) + b_h * (xeq_dot - vl[i])
-            else:
-                fh[i] = k_hz * (xeq[i] - xl[i]) - b_hz * vl[i]
-            fh[i] = fh[i] * (1.0 + s_sdn * noise[4 + i, k]) + s_sin * noise[7 + i, k] + noise[10 + i, k]
+            x_target = xeq[i] + s_ind * noise[7 + i, k]
+            fh[i] = cc * (k_h * (x_target - xl[i]) + b_h * (xeq_dot - vl[i])) + noise[10 + i, k]
 
         # log leader (state at the start of the tick)
         for i in range(3):
@@ -541,11 +711,19 @@ def run_session(par, path, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise
             row[C_XEQ + i] = xeq[i]
         row[C_HR2L] = seq_r2l * dt if seq_r2l >= 0 else -1.0
         row[C_S] = s
+        row[C_SSEEN] = s_seen
+        row[C_EPERP] = e_seen
+        row[C_BELIEF] = belief
+        row[C_CORR] = cx
+        row[C_CORR + 1] = cy
+        row[C_SUB] = 1.0 if sub_on else 0.0
+        row[C_WAIT] = 1.0 if (not sub_on and t < wait_until) else 0.0
+        row[C_STALL] = 1.0 if stalled else 0.0
+        row[C_CC] = cc
         row[C_ZINT] = z_int
-        row[C_KC] = k_c
         row[C_KZ] = k_z
         row[C_PHASE] = phase
-        row[C_FHAT] = fhat
+        row[C_FHAT] = f_hat
 
         # leader send (deadband on the measurement of this tick)
         for i in range(3):

@@ -9,7 +9,8 @@ import numpy as np
 
 from netlfd.envs.writing import WritingTask
 from netlfd.models import GMR
-from netlfd.studies.letter import _ConditionalMean, fit_skill, reproduce
+from netlfd.studies.letter import fit_skill, reproduce
+from netlfd.studies.letter.learning import _ConditionalMean
 
 from benchmarks._timing import best_time, report
 

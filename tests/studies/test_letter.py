@@ -14,7 +14,8 @@ from netlfd.envs.follower import WritingFollower
 from netlfd.envs.writing import WritingTask
 from netlfd.models import GMR
 from netlfd.quality import evaluate_trajectory
-from netlfd.studies.letter import _ConditionalMean, desired_trajectory, fit_skill, reproduce
+from netlfd.studies.letter import desired_trajectory, fit_skill, reproduce
+from netlfd.studies.letter.learning import _ConditionalMean
 from netlfd.studies.runner import load_records
 
 TASK = WritingTask()

@@ -236,9 +236,17 @@ class WritingTask:
         """
         s = np.linspace(0.0, 1.0, int(n))
         env = np.array(
-            [ENV_KINDS["plane"], self.surface_z, self.k_env, self.b_env, self.mu, self.v_s, self.f_sat,
-             self.f_deposit]
-        )  # fmt: skip
+            [
+                ENV_KINDS["plane"],
+                self.surface_z,
+                self.k_env,
+                self.b_env,
+                self.mu,
+                self.v_s,
+                self.f_sat,
+                self.f_deposit,
+            ]
+        )
         return TeleopTask(
             outline=self.path(s),
             force=self.force(s),

@@ -1,5 +1,6 @@
-"""Figures of the letter-writing study: error box plots per method (Fig. 7 / 11), an example participant's
-demonstrations and reproductions (Fig. 5 / 6 / 9 / 10) and demonstration error against metric (Fig. 4)."""
+"""Figures of the letter-writing study, from its data: error box plots per method (Fig. 7 / 11), an example
+participant's demonstrations (Fig. 5 / 9) and reproductions (Fig. 6 / 10), the 1 s block weights under the
+time-varying delay (Fig. 8) and demonstration error against metric (Fig. 4)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["write_figures", "plot_boxplots", "plot_example", "plot_scatter"]
+__all__ = [
+    "write_figures",
+    "plot_boxplots",
+    "plot_example",
+    "plot_scatter",
+    "plot_demonstrations",
+    "plot_reproductions",
+    "plot_block_weights",
+]
 
 _MEASURES = (("position_rmse_cm", "position RMSE (cm)"), ("force_rmse_n", "force RMSE (N)"))
 _SCATTER_METRICS = (
@@ -100,38 +109,174 @@ def plot_scatter(axes, demos: list[dict]) -> None:
         plt.colorbar(sc, ax=axes, label="delay (s)", shrink=0.6)
 
 
-def write_figures(out: Path, cfg, records: list[dict], rows: list[dict]) -> list[Path]:
-    """Write every figure into ``<out>/figures``; returns their paths."""
+def plot_demonstrations(axes, path: Path, task, delays: dict[str, str]) -> None:
+    """Fig. 5 / 9: one participant's demonstrations, one panel each, the stroke's grey = normal force."""
+    with h5py.File(path, "r") as f:
+        demos = {k: f["demos"][k][()] for k in f["demos"]}
+    for ax, (label, d) in zip(
+        axes, sorted(demos.items(), key=lambda kv: delays.get(kv[0], kv[0])), strict=False
+    ):
+        _letter(ax, task)
+        on = d[:, 2] > task.f_deposit
+        ax.scatter(d[on, 0] * 100, d[on, 1] * 100, c=d[on, 2], cmap="Greys", vmin=0, vmax=task.f_sat, s=2)
+        ax.set_title(f"{label}: {delays.get(label, '')}", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+
+
+def plot_reproductions(axes, path: Path, task, methods: list[str], titles: dict) -> None:
+    """Fig. 6 / 10: each method's reproduction in its own panel, the stroke's grey = normal force."""
+    with h5py.File(path, "r") as f:
+        reps = {k: f["reproductions"][k][()] for k in f["reproductions"]}
+    for ax, m in zip(axes, [m for m in methods if m in reps], strict=False):
+        r = reps[m]
+        _letter(ax, task)
+        on = r[:, 2] > task.f_deposit
+        ax.scatter(r[on, 0] * 100, r[on, 1] * 100, c=r[on, 2], cmap="Greys", vmin=0, vmax=task.f_sat, s=2)
+        ax.set_title(titles.get(m, m), fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+
+
+def plot_block_weights(axes, blocks: dict, labels: list[str], titles: dict) -> None:
+    """Fig. 8: 1 s block weights over time under the time-varying delay, one row per metric."""
+    metrics = [
+        m
+        for m in ("hssim", "force_rmse_lf", "one_minus_rate", "delay_w", "oracle_force")
+        if m in blocks["weights"]
+    ]
+    for row, m in zip(axes, metrics, strict=False):
+        for j, (ax, label) in enumerate(zip(row, labels, strict=False)):
+            t = np.asarray(blocks["t_s"][j])
+            ax.step(t, blocks["weights"][m][j], where="post", color="tab:blue")
+            ax.set_ylim(0, 1.05)
+            twin = ax.twinx()
+            twin.plot(t, blocks["delay_s"][j], color="tab:red", lw=0.8, alpha=0.7)
+            twin.set_ylim(0, 0.5)
+            if j == len(labels) - 1:
+                twin.set_ylabel("delay (s)", color="tab:red", fontsize=7)
+            else:
+                twin.set_yticks([])
+            if j == 0:
+                ax.set_ylabel(titles.get(m, m), fontsize=8)
+            if row is axes[0]:
+                ax.set_title(label, fontsize=9)
+            if row is axes[-1]:
+                ax.set_xlabel("time in contact window (s)")
+
+
+def write_figures(
+    out: Path,
+    *,
+    rows: list[dict],
+    records: list[dict],
+    experiments: list[str],
+    methods: list[str],
+    titles: dict[str, str],
+    participants: int,
+    example_participant: int,
+    example_files: dict[str, Path],
+) -> list[Path]:
+    """Write every figure into ``<out>/figures`` from the study's data; returns their paths.
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``results.csv`` rows (experiment, participant, method, errors).
+    records : list of dict
+        Work-unit records (demonstration entries, weights, block weights).
+    experiments, methods : list of str
+        In display order.
+    titles : dict
+        Display name of each method and metric.
+    example_files : dict of str to Path
+        Per experiment, the example participant's trajectories file (demonstrations and reproductions).
+    """
     from netlfd.envs.writing import WritingTask
-    from netlfd.studies.letter import METHOD_TITLES, METHODS, trajectory_path
 
     out = Path(out)
     folder = out / "figures"
     folder.mkdir(parents=True, exist_ok=True)
     task = WritingTask()
     paths = []
-    for experiment in cfg.experiments:
-        methods = [
-            m for m in METHODS if any(r["experiment"] == experiment and r["method"] == m for r in rows)
+    for experiment in experiments:
+        present = [
+            m for m in methods if any(r["experiment"] == experiment and r["method"] == m for r in rows)
         ]
+        tag = experiment.replace("_", "-")
         fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-        plot_boxplots(axes, rows, experiment, methods, METHOD_TITLES)
+        plot_boxplots(axes, rows, experiment, present, titles)
         fig.suptitle(
-            f"Reproduction errors, {experiment.replace('_', '-')} delay, {cfg.participants} participants"
+            f"Fig. {7 if experiment == 'constant' else 11}: reproduction errors, {tag} delay, "
+            f"{participants} participants"
         )
         paths.append(_save(fig, folder / f"boxplots_{experiment}.png"))
-        example = trajectory_path(out, cfg.example_participant, experiment)
-        if example.exists():
-            fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), constrained_layout=True)
-            plot_example(axes[:2], example, task, METHOD_TITLES)
-            plot_force_profiles(axes[2], example, task, METHOD_TITLES)
-            fig.suptitle(f"Participant {cfg.example_participant}, {experiment.replace('_', '-')} delay")
-            paths.append(_save(fig, folder / f"example_{experiment}.png"))
-    if "constant" in cfg.experiments:
+        example = example_files.get(experiment)
+        unit = next(
+            (
+                r
+                for r in records
+                if r["unit"] == {"participant": example_participant, "experiment": experiment}
+            ),
+            None,
+        )
+        if example is None or not Path(example).exists() or unit is None:
+            continue
+        delays = {
+            d["label"]: f"{d['delay_s']:.2f} s" + (" (mean)" if experiment != "constant" else "")
+            for d in unit["result"]["demos"]
+        }
+        learned = [d["label"] for d in unit["result"]["demos"] if d["learned"]]
+        fig, axes = plt.subplots(
+            1, len(learned), figsize=(3.2 * len(learned), 3.4), constrained_layout=True, squeeze=False
+        )
+        plot_demonstrations(axes[0], example, task, {k: v for k, v in delays.items() if k in learned})
+        fig.suptitle(
+            f"Fig. {5 if experiment == 'constant' else 9}: participant {example_participant}'s "
+            f"demonstrations, {tag} delay"
+        )
+        paths.append(_save(fig, folder / f"demonstrations_{experiment}.png"))
+        reps = [m for m in present if m != "lowest_delay_demo"]
+        fig, axes = plt.subplots(
+            1, len(reps), figsize=(2.6 * len(reps), 3.0), constrained_layout=True, squeeze=False
+        )
+        plot_reproductions(axes[0], example, task, reps, titles)
+        fig.suptitle(
+            f"Fig. {6 if experiment == 'constant' else 10}: participant {example_participant}'s "
+            f"reproductions, {tag} delay"
+        )
+        paths.append(_save(fig, folder / f"reproductions_{experiment}.png"))
+        fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), constrained_layout=True)
+        plot_example(axes[:2], example, task, titles)
+        plot_force_profiles(axes[2], example, task, titles)
+        fig.suptitle(f"Participant {example_participant}, {tag} delay: demonstrations and reproductions")
+        paths.append(_save(fig, folder / f"example_{experiment}.png"))
+        blocks = unit["result"].get("blocks")
+        if blocks:
+            n_metrics = sum(
+                m in blocks["weights"]
+                for m in ("hssim", "force_rmse_lf", "one_minus_rate", "delay_w", "oracle_force")
+            )
+            fig, axes = plt.subplots(
+                n_metrics,
+                len(learned),
+                figsize=(4 * len(learned), 1.6 * n_metrics),
+                constrained_layout=True,
+                squeeze=False,
+                sharex="col",
+            )
+            plot_block_weights(axes, blocks, learned, titles)
+            fig.suptitle(
+                f"Fig. 8: 1 s block weights of participant {example_participant} (blue) and the delay (red)"
+            )
+            paths.append(_save(fig, folder / "block_weights.png"))
+    if "constant" in experiments:
         demos = [d for r in records if r["unit"]["experiment"] == "constant" for d in r["result"]["demos"]]
         fig, axes = plt.subplots(2, 4, figsize=(15, 6.5), constrained_layout=True)
         plot_scatter(axes, demos)
-        fig.suptitle("Demonstrations under constant delay: error against metric")
+        fig.suptitle("Fig. 4: demonstrations under constant delay, error against metric")
         paths.append(_save(fig, folder / "demo_scatter.png"))
     return paths
 

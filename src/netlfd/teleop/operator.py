@@ -188,9 +188,25 @@ class Participant:
             if not isinstance(v, int | float) or not np.isfinite(v) or v < 0:
                 raise ValueError(f"Participant.{f.name} must be a finite number >= 0, got {v!r}")
         positive = (
-            "tau_v", "tau_h", "t_n", "t_plan", "e_th", "e_stop", "t_sub", "stall_timeout", "tau_adapt",
-            "d_0", "d_g", "k_h", "m_h", "v_app", "f_contact", "tau_lift", "crossover", "integral_limit",
-        )  # fmt: skip
+            "tau_v",
+            "tau_h",
+            "t_n",
+            "t_plan",
+            "e_th",
+            "e_stop",
+            "t_sub",
+            "stall_timeout",
+            "tau_adapt",
+            "d_0",
+            "d_g",
+            "k_h",
+            "m_h",
+            "v_app",
+            "f_contact",
+            "tau_lift",
+            "crossover",
+            "integral_limit",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ValueError(f"Participant.{name} must be > 0, got {getattr(self, name)}")

@@ -1,0 +1,186 @@
+"""Methods, experiments, the paper's numbers (for comparison only), gains and the study configuration."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+METHODS = (
+    "no_weight",
+    "lowest_delay_demo",
+    "hssim",
+    "force_rmse_lf",
+    "one_minus_rate",
+    "delay_w",
+    "oracle",
+)
+METHOD_TITLES = {
+    "no_weight": "No-Weight",
+    "lowest_delay_demo": "Lowest-delay demo",
+    "hssim": "HSSIM",
+    "force_rmse_lf": "ForceRMSE_LF",
+    "one_minus_rate": "1-RATE",
+    "delay_w": "Delay_w",
+    "oracle": "Oracle",
+}
+#: The proposed weight metrics (the paper's "weighted methods"; Oracle is a benchmark).
+WEIGHT_METRICS = ("hssim", "force_rmse_lf", "one_minus_rate", "delay_w")
+EXPERIMENTS = ("constant", "time_varying")
+#: Methods that need one constant delay per demonstration.
+CONSTANT_ONLY = ("lowest_delay_demo",)
+
+# -- the paper's numbers, for comparison in the report only ----------------------------------------------
+#: Table II (one participant, constant delay): position RMSE (cm), force RMSE (N).
+PAPER_TABLE_II = {
+    "no_weight": (0.33, 1.97),
+    "lowest_delay_demo": (0.30, 1.92),
+    "hssim": (0.11, 1.43),
+    "force_rmse_lf": (0.15, 1.40),
+    "one_minus_rate": (0.13, 1.45),
+    "delay_w": (0.26, 1.51),
+    "oracle": (0.10, 1.35),
+}
+#: Table III (one participant, time-varying delay).
+PAPER_TABLE_III = {
+    "no_weight": (0.42, 0.97),
+    "hssim": (0.28, 0.55),
+    "force_rmse_lf": (0.29, 0.48),
+    "one_minus_rate": (0.28, 0.61),
+    "delay_w": (0.30, 0.85),
+    "oracle": (0.21, 0.44),
+}
+#: Largest mean improvement of a weighted method over No-Weight, % (position, force).
+PAPER_IMPROVEMENT = {"constant": (34.0, 42.0), "time_varying": (30.0, 41.0)}
+#: ANOVA over methods: (df_between, df_within, F) for position and force.
+PAPER_ANOVA = {
+    "constant": {"position": (6, 119, 6.78), "force": (6, 119, 6.0)},
+    "time_varying": {"position": (5, 102, 8.05), "force": (5, 102, 5.54)},
+}
+#: Correlation of demonstration error with each metric, constant delay (Sec. V-A): force; position
+#: magnitudes lie in [0.5, 0.55] for all metrics.
+PAPER_CORRELATION_FORCE = {"hssim": -0.67, "force_rmse_lf": 0.80, "one_minus_rate": -0.52, "delay_w": 0.47}
+
+_MOTION = [0, 1, 3, 4]  # x, y, vx, vy of Recording.demonstration
+_FORCE = [0, 1, 6]  # x, y, f_n
+
+
+@dataclass(frozen=True)
+class ReproductionGains:
+    """Gains of Eq. 11 on the follower (chosen within the Touch's renderable limits).
+
+    Attributes
+    ----------
+    kp : float
+        ``K^P`` in X-Y, N/m (the CHAI3D Touch stiffness limit).
+    kv : float
+        ``K^V`` in X-Y, N s/m (the CHAI3D Touch damping limit).
+    kv_z : float
+        ``K^V`` in Z (damping of the force loop), N s/m.
+    kpf : float
+        ``K^PF`` in Z (dimensionless).
+    kif : float
+        ``K^IF`` in Z, 1/s.
+    integral_limit : float
+        Anti-windup bound of the force-error integral, N s.
+    hold_s : float
+        Time the last desired sample is held after the end of the trajectory, s.
+    """
+
+    kp: float = 400.0
+    kv: float = 4.0
+    kv_z: float = 3.0
+    kpf: float = 0.5
+    kif: float = 20.0
+    integral_limit: float = 0.2
+    hold_s: float = 0.2
+
+
+@dataclass
+class LetterStudyConfig:
+    """Everything that determines the study's results (stored in the results folder).
+
+    Attributes
+    ----------
+    participants : int
+        Number of participants (indices 0..participants-1 of the population ``seed``).
+    seed : int
+        Population and demonstration seed.
+    methods : list of str
+        Subset of :data:`METHODS`.
+    experiments : list of str
+        Subset of :data:`EXPERIMENTS`.
+    learn_delays : list of float
+        Constant delays of the learned demonstrations, s.
+    scatter_delays : list of float
+        Further constant delays recorded only for the Fig. 4 scatter, s.
+    n_time_varying : int
+        Demonstrations under the time-varying delay.
+    block_s : float
+        Block length of the time-varying weights, s.
+    rate_hz : float
+        Sample rate of the learning data, Hz.
+    n_states : list of int, optional
+        Fixed BIC candidates for the number of HSMM states; None (default): the ascending search
+        ``state_search`` (:class:`~netlfd.studies.letter.learning.StateSearch` fields), widened until the
+        BIC has an interior minimum.
+    state_search : dict
+        ``start``, ``step``, ``stop`` and ``patience`` of the search.
+    state_selection : {"shared", "per_method"}
+        ``"shared"`` (default): the numbers of states are chosen once per participant and experiment by the
+        BIC on the unweighted demonstrations and used by every method, so that methods differ by their
+        weights alone; ``"per_method"``: each method's own weighted BIC.
+    n_iter : int
+        EM iterations cap.
+    example_participant : int
+        Participant shown in the example figures and tables.
+    gains : dict
+        :class:`ReproductionGains` fields.
+    """
+
+    participants: int = 18
+    seed: int = 0
+    methods: list[str] = field(default_factory=lambda: list(METHODS))
+    experiments: list[str] = field(default_factory=lambda: list(EXPERIMENTS))
+    learn_delays: list[float] = field(default_factory=lambda: [0.2, 0.3, 0.4, 0.5])
+    scatter_delays: list[float] = field(default_factory=lambda: [0.0, 0.05, 0.1])
+    n_time_varying: int = 3
+    block_s: float = 1.0
+    rate_hz: float = 20.0
+    n_states: list[int] | None = None
+    state_search: dict = field(default_factory=lambda: {"start": 4, "step": 4, "stop": 48, "patience": 2})
+    state_selection: str = "shared"
+    n_iter: int = 50
+    example_participant: int = 0
+    gains: dict = field(default_factory=lambda: asdict(ReproductionGains()))
+
+    def search(self):
+        """The BIC candidates: the fixed list ``n_states`` or the :class:`StateSearch`."""
+        from netlfd.studies.letter.learning import StateSearch
+
+        return list(self.n_states) if self.n_states is not None else StateSearch(**self.state_search)
+
+    def check(self) -> None:
+        """Refuse an unknown method or experiment, or an empty study."""
+        for m in self.methods:
+            if m not in METHODS:
+                raise ValueError(f"unknown method {m!r}; choose from {METHODS}")
+        for e in self.experiments:
+            if e not in EXPERIMENTS:
+                raise ValueError(f"unknown experiment {e!r}; choose from {EXPERIMENTS}")
+        if self.participants < 1:
+            raise ValueError(f"participants must be at least 1, got {self.participants}")
+        if not self.methods or not self.experiments:
+            raise ValueError("the study needs at least one method and one experiment")
+        if self.state_selection not in ("shared", "per_method"):
+            raise ValueError(
+                f"state_selection must be 'shared' or 'per_method', got {self.state_selection!r}"
+            )
+        if self.n_states is not None and (not self.n_states or min(self.n_states) < 1):
+            raise ValueError(f"n_states must list numbers of states >= 1, got {self.n_states}")
+        if len(self.learn_delays) < 2:
+            raise ValueError(f"learn_delays needs at least 2 delays, got {self.learn_delays}")
+        if not 0 <= self.example_participant < self.participants:
+            raise ValueError(
+                f"example_participant {self.example_participant} is not one of the "
+                f"{self.participants} participants"
+            )
+        ReproductionGains(**self.gains)

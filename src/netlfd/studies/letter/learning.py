@@ -1,0 +1,238 @@
+"""Learning the letter: WHSMMs of P(x'; x) and P(F_z; x), their number of states, the conditional means."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from netlfd.studies.letter.config import _FORCE, _MOTION
+
+
+# -- learning ------------------------------------------------------------------------------------------
+class _ConditionalMean:
+    """``E[x_out | x_in]`` of a fitted Gaussian-state model, precomputed for fast single-point queries.
+
+    The same conditional mean as :meth:`netlfd.models.GMR.predict` (responsibilities normalised in log
+    space), with the per-state regressions and Cholesky factors computed once.
+    """
+
+    def __init__(self, model, in_dims: list[int], out_dims: list[int]) -> None:
+        mu, cov = model.means_, model.covariances_
+        self.mu_in = mu[:, in_dims]
+        s_ii = cov[:, in_dims][:, :, in_dims]
+        s_oi = cov[:, out_dims][:, :, in_dims]
+        self.gain = np.linalg.solve(s_ii, s_oi.transpose(0, 2, 1)).transpose(0, 2, 1)
+        self.offset = mu[:, out_dims] - np.einsum("koi,ki->ko", self.gain, self.mu_in)
+        chol = np.linalg.cholesky(s_ii)
+        self.chol_inv = np.linalg.inv(chol)
+        log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+        self.log_prior = np.log(np.maximum(model.mixture_weights_, 1e-300)) - 0.5 * log_det
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Conditional means (N, n_out) for inputs (N, n_in)."""
+        z = np.einsum("kij,nkj->nki", self.chol_inv, x[:, None, :] - self.mu_in[None])
+        log_h = self.log_prior[None] - 0.5 * np.einsum("nki,nki->nk", z, z)
+        log_h -= log_h.max(axis=1, keepdims=True)
+        h = np.exp(log_h)
+        h /= h.sum(axis=1, keepdims=True)
+        out = np.einsum("koi,ni->nko", self.gain, x) + self.offset[None]
+        return np.einsum("nk,nko->no", h, out)
+
+
+def _weighted_bic(model, seqs: list[np.ndarray], weights: list[np.ndarray]) -> float:
+    """BIC with each demonstration's log-likelihood counted with its mean weight (max weight 1)."""
+    top = max(float(w.max()) for w in weights)
+    log_lik, n_eff = 0.0, 0.0
+    for x, w in zip(seqs, weights, strict=True):
+        wbar = float(w.mean()) / top
+        if wbar > 0:
+            log_lik += wbar * model.score([x])
+            n_eff += float(w.sum()) / top
+    return -2.0 * log_lik + model.n_parameters() * np.log(n_eff)
+
+
+@dataclass(frozen=True)
+class StateSearch:
+    """Ascending BIC search over the number of states, widened until the BIC has an interior minimum.
+
+    Candidates ``start, start + step, ...`` up to ``stop`` are fitted in order; the search ends once the
+    BIC has risen above its running minimum at ``patience`` consecutive candidates. A minimum at the first
+    or at the last fitted candidate is not interior (:func:`is_interior`), and the report says so.
+    """
+
+    start: int = 4
+    step: int = 4
+    stop: int = 48
+    patience: int = 2
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.start <= self.stop and self.step >= 1 and self.patience >= 1):
+            raise ValueError(f"StateSearch: need 1 <= start <= stop, step >= 1, patience >= 1; got {self}")
+
+    def candidates(self) -> range:
+        return range(self.start, self.stop + 1, self.step)
+
+
+def is_interior(scores: dict[int, float]) -> bool:
+    """Whether the lowest BIC lies strictly inside the fitted candidates."""
+    ks = sorted(scores)
+    best = min(scores, key=scores.get)
+    return len(ks) >= 3 and ks[0] < best < ks[-1]
+
+
+def fit_whsmm(
+    seqs: list[np.ndarray],
+    weights: list[np.ndarray],
+    candidates,
+    n_iter: int,
+    random_state: int,
+    reg_covar: float = 1e-3,
+):
+    """WHSMM with the number of states of lowest weighted BIC.
+
+    The data are standardised per dimension (weighted mean and standard deviation) before fitting, so that
+    ``reg_covar`` is relative to each dimension's spread (positions in m, velocities in m/s and forces in N
+    differ by orders of magnitude; an absolute floor either swamps positions or leaves a state whose pen
+    stood still with a near-singular position covariance, whose GMR regression then has huge gains). The
+    returned model is mapped back to SI units.
+
+    Parameters
+    ----------
+    seqs : list of ndarray, shape (T_m, D)
+    weights : list of ndarray, shape (T_m,)
+    candidates : StateSearch or iterable of int
+        The search (stops once the BIC has risen ``patience`` times in a row) or a fixed candidate list.
+    n_iter : int
+    random_state : int
+    reg_covar : float
+        Covariance floor in standardised units (variance relative to the data's).
+
+    Returns
+    -------
+    model : netlfd.models.HSMM
+    scores : dict of int to float
+        Weighted BIC per candidate (standardised data).
+    """
+    from netlfd.models import HSMM
+
+    stacked, w = np.concatenate(seqs), np.concatenate(weights)
+    if not w.any():
+        raise ValueError("fit_whsmm: every sample has weight 0")
+    centre = np.average(stacked, axis=0, weights=w)
+    scale = np.sqrt(np.average((stacked - centre) ** 2, axis=0, weights=w))
+    scale = np.where(scale > 0, scale, 1.0)
+    z = [(x - centre) / scale for x in seqs]
+    best, best_score, scores = None, np.inf, {}
+    n_weighted = sum(int(np.count_nonzero(w)) for w in weights)
+    patience = candidates.patience if isinstance(candidates, StateSearch) else None
+    ks = candidates.candidates() if isinstance(candidates, StateSearch) else candidates
+    rises = 0
+    for k in ks:
+        if int(k) > n_weighted:
+            continue
+        model = HSMM(n_states=int(k), reg_covar=reg_covar, n_iter=n_iter, random_state=random_state)
+        model.fit(z, sample_weight=weights)
+        scores[int(k)] = _weighted_bic(model, z, weights)
+        if scores[int(k)] < best_score:
+            best, best_score, rises = model, scores[int(k)], 0
+        else:
+            rises += 1
+            if patience is not None and rises >= patience:
+                break
+    if best is None:
+        raise ValueError(f"fit_whsmm: no candidate number of states fits {n_weighted} weighted samples")
+    best.means_ = centre + best.means_ * scale
+    best.covariances_ = best.covariances_ * np.outer(scale, scale)
+    return best, scores
+
+
+@dataclass
+class LetterSkill:
+    """The learned letter: models of ``P(x'; x)`` and ``P(F_z; x)`` and where the letter starts and ends.
+
+    Attributes
+    ----------
+    motion, force : netlfd.models.HSMM
+        Over ``(x, y, x', y')`` (m, m/s) and ``(x, y, F_z)`` (m, N).
+    start : ndarray, shape (3,)
+        Weighted mean first contact sample (x, y, z), m.
+    goal : ndarray, shape (2,)
+        Weighted mean last contact sample (x, y), m.
+    n_steps : int
+        Weighted mean contact duration in samples at ``rate_hz``.
+    rate_hz : float
+    bic_motion, bic_force : dict of int to float
+    """
+
+    motion: object
+    force: object
+    start: np.ndarray
+    goal: np.ndarray
+    n_steps: int
+    rate_hz: float
+    bic_motion: dict
+    bic_force: dict
+
+
+def _weighted_mean(values: list[np.ndarray], weights: list[np.ndarray]) -> np.ndarray:
+    w = np.array([float(np.mean(x)) for x in weights])
+    return np.average(np.asarray(values, dtype=float), axis=0, weights=w)
+
+
+def fit_skill(
+    demos: list[np.ndarray],
+    motion_weights: list[np.ndarray] | None = None,
+    force_weights: list[np.ndarray] | None = None,
+    *,
+    rate_hz: float,
+    n_states=StateSearch(),
+    n_states_force=None,
+    n_iter: int = 50,
+    random_state: int = 0,
+) -> LetterSkill:
+    """Learn the letter from demonstrations with per-sample weights.
+
+    Parameters
+    ----------
+    demos : list of ndarray, shape (T_m, 7)
+        Contact phase of each demonstration at ``rate_hz``, columns of
+        :data:`netlfd.teleop.DEMONSTRATION_COLUMNS` (x y z vx vy vz f_n; m, m/s, N).
+    motion_weights, force_weights : list of ndarray, shape (T_m,), optional
+        Weights of the motion and of the force model (default: all ones).
+    rate_hz : float
+    n_states : StateSearch or iterable of int
+        BIC search or candidates of the motion model (and of the force model unless ``n_states_force``).
+    n_states_force : StateSearch or iterable of int, optional
+        BIC search or candidates of the force model.
+    n_iter : int
+    random_state : int
+    """
+    if not demos:
+        raise ValueError("fit_skill: no demonstrations")
+    for m, d in enumerate(demos):
+        d = np.asarray(d)
+        if d.ndim != 2 or d.shape[1] != 7 or len(d) < 2:
+            raise ValueError(f"fit_skill: demonstration {m} has shape {d.shape}, expected (T >= 2, 7)")
+        bad = np.flatnonzero(~np.isfinite(d).all(axis=1))
+        if bad.size:
+            raise ValueError(f"fit_skill: demonstration {m} has a non-finite value at sample {bad[0]}")
+    ones = [np.ones(len(d)) for d in demos]
+    wm = ones if motion_weights is None else [np.asarray(w, dtype=float) for w in motion_weights]
+    wf = ones if force_weights is None else [np.asarray(w, dtype=float) for w in force_weights]
+    for name, ws in (("motion_weights", wm), ("force_weights", wf)):
+        if len(ws) != len(demos) or any(w.shape != (len(d),) for w, d in zip(ws, demos, strict=True)):
+            raise ValueError(f"fit_skill: {name} must hold one (T_m,) array per demonstration")
+    motion, bic_m = fit_whsmm([d[:, _MOTION] for d in demos], wm, n_states, n_iter, random_state)
+    n_states_force = n_states if n_states_force is None else n_states_force
+    force, bic_f = fit_whsmm([d[:, _FORCE] for d in demos], wf, n_states_force, n_iter, random_state)
+    return LetterSkill(
+        motion=motion,
+        force=force,
+        start=_weighted_mean([d[0, :3] for d in demos], wm),
+        goal=_weighted_mean([d[-1, :2] for d in demos], wm),
+        n_steps=int(round(float(_weighted_mean([float(len(d)) for d in demos], wm)))),
+        rate_hz=float(rate_hz),
+        bic_motion=bic_m,
+        bic_force=bic_f,
+    )

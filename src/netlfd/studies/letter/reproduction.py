@@ -1,0 +1,96 @@
+"""Reproduction on the simulated follower: the learned velocity field integrated, Eq. 11 at 1 kHz."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from netlfd.studies.letter.config import ReproductionGains
+from netlfd.studies.letter.learning import LetterSkill, _ConditionalMean
+
+
+# -- reproduction --------------------------------------------------------------------------------------
+def desired_trajectory(
+    skill: LetterSkill, goal_tolerance: float = 1e-3, max_factor: float = 1.5, substeps: int = 4
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integrate the learned velocity field from the start; the desired force along the way.
+
+    Integration (classical Runge-Kutta, ``substeps`` steps per sample at ``skill.rate_hz``) stops once
+    the path has come within 1 cm of the goal and either reaches ``goal_tolerance`` or starts moving away
+    from it, or after ``max_factor`` times the demonstrated duration.
+
+    Returns
+    -------
+    positions : ndarray, shape (N, 2)
+        Desired x, y, m.
+    velocities : ndarray, shape (N, 2)
+        Desired x', y', m/s.
+    forces : ndarray, shape (N,)
+        Desired normal force, N.
+    """
+    field_v = _ConditionalMean(skill.motion, [0, 1], [2, 3])
+    field_f = _ConditionalMean(skill.force, [0, 1], [2])
+    dt = 1.0 / (skill.rate_hz * substeps)
+    x = skill.start[:2].copy()
+    xs, vs = [], []
+    best = np.inf
+    for _ in range(int(np.ceil(max_factor * skill.n_steps))):
+        v = field_v(x[None])[0]
+        xs.append(x.copy())
+        vs.append(v)
+        dist = float(np.linalg.norm(x - skill.goal))
+        if best < 0.01 and (dist <= goal_tolerance or dist > best):
+            break
+        best = min(best, dist)
+        for _ in range(substeps):
+            # classical Runge-Kutta: explicit Euler spirals outwards on the curved letter by ~mm
+            k1 = field_v(x[None])[0]
+            k2 = field_v((x + 0.5 * dt * k1)[None])[0]
+            k3 = field_v((x + 0.5 * dt * k2)[None])[0]
+            k4 = field_v((x + dt * k3)[None])[0]
+            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    pos = np.asarray(xs)
+    return pos, np.asarray(vs), np.maximum(field_f(pos)[:, 0], 0.0)
+
+
+def reproduce(skill: LetterSkill, task=None, gains: ReproductionGains | None = None) -> dict[str, np.ndarray]:
+    """Execute the skill on the simulated follower at 1 kHz (Eq. 11: X-Y position, Z direct force).
+
+    Returns
+    -------
+    dict
+        ``positions`` (T, 3) m and ``forces`` (T,) N of the follower (normal force), ``desired_positions``
+        (N, 2) m and ``desired_forces`` (N,) N at ``skill.rate_hz``.
+    """
+    from netlfd.control.force import DirectForceController
+    from netlfd.envs.follower import WritingFollower
+    from netlfd.envs.writing import WritingTask
+
+    task = WritingTask() if task is None else task
+    gains = ReproductionGains() if gains is None else gains
+    pos, vel, frc = desired_trajectory(skill)
+    follower = WritingFollower(task)
+    dt = follower.dt
+    t_in = np.arange(len(pos)) / skill.rate_hz
+    n = int(round(t_in[-1] / dt)) + 1
+    t = np.arange(n) * dt
+    xd = np.column_stack([np.interp(t, t_in, pos[:, i]) for i in range(2)] + [np.full(n, skill.start[2])])
+    vd = np.column_stack([np.interp(t, t_in, vel[:, i]) for i in range(2)] + [np.zeros(n)])
+    fd = np.zeros((n, 3))
+    fd[:, 2] = -np.interp(t, t_in, frc)  # pressing on the surface is a force along -z
+    controller = DirectForceController(
+        dt,
+        stiffness=[gains.kp, gains.kp, 0.0],
+        damping=[gains.kv, gains.kv, gains.kv_z],
+        force_gain=[0.0, 0.0, gains.kpf],
+        force_integral_gain=[0.0, 0.0, gains.kif],
+        integral_limit=gains.integral_limit,
+    )
+    controller.reset(xd, fd, vd)
+    obs = follower.reset(skill.start)
+    n_total = n + int(round(gains.hold_s / dt))
+    xs = np.empty((n_total, 3))
+    fs = np.empty(n_total)
+    for k in range(n_total):
+        xs[k], fs[k] = follower.x_, obs.normal_force
+        obs = follower.step(controller.step(obs))
+    return {"positions": xs, "forces": fs, "desired_positions": pos, "desired_forces": frc}

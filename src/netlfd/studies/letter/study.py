@@ -1,0 +1,68 @@
+"""Running (or resuming) the whole study and writing its files."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from functools import partial
+from pathlib import Path
+
+from netlfd.studies.letter.analysis import analyse, write_stats
+from netlfd.studies.letter.config import METHOD_TITLES, METHODS, LetterStudyConfig
+from netlfd.studies.letter.report import write_report
+from netlfd.studies.letter.units import result_rows, run_unit, study_units, trajectory_path
+from netlfd.studies.runner import prepare_folder, run_units
+
+
+def run_letter_study(
+    cfg: LetterStudyConfig,
+    out: Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run (or resume) the study; write ``results.csv``, ``stats.csv``, ``report.md`` and figures.
+
+    Returns
+    -------
+    Path
+        The report.
+    """
+    from netlfd.plots.letter import write_figures
+
+    cfg.check()
+    out = Path(out)
+    config = asdict(cfg)
+    prepare_folder(out, config)  # refuse another configuration before any work
+    records = run_units(
+        partial(run_unit, out=str(out.resolve()), config=config),
+        study_units(cfg),
+        out,
+        config,
+        workers=workers,
+        scheduler=scheduler,
+        description="letter participants",
+        progress=progress,
+    )
+    rows = result_rows(records)
+    with open(out / "results.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    analysis = analyse(cfg, records, rows)
+    write_stats(out, analysis)
+    (out / "analysis.json").write_text(json.dumps(analysis, indent=1))
+    titles = METHOD_TITLES | {"oracle_force": "Oracle force", "oracle_position": "Oracle pos."}
+    figures = write_figures(
+        out,
+        rows=rows,
+        records=records,
+        experiments=list(cfg.experiments),
+        methods=list(METHODS),
+        titles=titles,
+        participants=cfg.participants,
+        example_participant=cfg.example_participant,
+        example_files={e: trajectory_path(out, cfg.example_participant, e) for e in cfg.experiments},
+    )
+    return write_report(out, cfg, records, rows, analysis, figures)

@@ -1,0 +1,261 @@
+"""One work unit: a participant's demonstrations in one experiment, their weights, every method's skill."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from netlfd.studies.letter.config import (
+    _FORCE,
+    CONSTANT_ONLY,
+    LetterStudyConfig,
+    ReproductionGains,
+)
+from netlfd.studies.letter.learning import fit_skill
+from netlfd.studies.letter.reproduction import reproduce
+
+
+# -- one work unit -------------------------------------------------------------------------------------
+def simulate_demonstrations(cfg: LetterStudyConfig, participant: int, experiment: str) -> tuple[list, list]:
+    """The teleoperated demonstrations of one participant in one experiment.
+
+    The participant performs its whole session (warm-up, the constant-delay block, then the time-varying
+    block, each in its own random order, the delay belief carried from trial to trial); the experiment's
+    block is returned.
+
+    Returns
+    -------
+    learned : list of Recording
+        The demonstrations that are learned (constant: ``learn_delays``, in delay order; time-varying: all).
+    scored : list of Recording
+        Every demonstration of the block (constant: also ``scatter_delays``), for the demonstration scatter.
+    """
+    from netlfd.envs.writing import WritingTask
+    from netlfd.teleop import simulate_protocol
+
+    delays = tuple(float(d) for d in (*cfg.learn_delays, *cfg.scatter_delays))
+    recs = simulate_protocol(
+        WritingTask(),
+        participant,
+        delays=delays,
+        n_time_varying=cfg.n_time_varying,
+        seed=cfg.seed * 1000 + participant,
+        population_seed=cfg.seed,
+        experiments=(experiment,),
+    )
+    if experiment == "constant":
+        by_delay = {float(r.label[1:]): r for r in recs}
+        learned = [by_delay[float(d)] for d in cfg.learn_delays]
+        return learned, learned + [by_delay[float(d)] for d in cfg.scatter_delays]
+    recs = sorted(recs, key=lambda r: r.label)
+    return recs, recs
+
+
+def method_weights(table, method: str, recordings: list, rate_hz: float):
+    """Motion and force per-sample weights of ``method`` (None: unweighted), aligned with the contact
+    phase of each ``Recording.demonstration(rate_hz, "contact")``."""
+    if method == "no_weight":
+        return None, None
+    if method == "oracle":
+        return (
+            table.per_sample("oracle_position", recordings, rate_hz, "contact"),
+            table.per_sample("oracle_force", recordings, rate_hz, "contact"),
+        )
+    w = table.per_sample(method, recordings, rate_hz, "contact")
+    return w, w
+
+
+def _errors(task, positions: np.ndarray, forces: np.ndarray) -> dict[str, float]:
+    from netlfd.quality import evaluate_trajectory
+
+    pos, frc = evaluate_trajectory(task, positions, forces)
+    return {"position_rmse_cm": 100.0 * pos, "force_rmse_n": frc}
+
+
+def _write_trajectories(path: Path, demos: dict, reproductions: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".h5.tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["columns"] = "x (m), y (m), f_n (N); 100 Hz"
+        g = f.create_group("demos")
+        for label, arr in demos.items():
+            g.create_dataset(label, data=arr)
+        g = f.create_group("reproductions")
+        for method, arr in reproductions.items():
+            g.create_dataset(method, data=arr)
+    tmp.replace(path)
+
+
+def trajectory_path(out: Path, participant: int, experiment: str) -> Path:
+    """HDF5 file of a unit's demonstrations and reproductions."""
+    return Path(out) / "trajectories" / f"p{participant:02d}_{experiment}.h5"
+
+
+def run_unit(unit: dict, out: str, config: dict) -> dict:
+    """One participant in one experiment: demonstrations, weights, every method's model and reproduction.
+
+    Parameters
+    ----------
+    unit : dict
+        ``{"participant": int, "experiment": "constant" | "time_varying"}``.
+    out : str
+        Results folder (the unit's trajectories are written to :func:`trajectory_path`).
+    config : dict
+        :class:`LetterStudyConfig` fields.
+
+    Returns
+    -------
+    dict
+        ``methods``: per method position RMSE (cm), force RMSE (N) and the chosen numbers of states;
+        ``demos``: per recorded demonstration its delay, errors and raw metric values; ``weights``: per
+        metric the demonstration weights of the learned demonstrations.
+    """
+    from threadpoolctl import threadpool_limits
+
+    # k-means and BLAS on a few hundred samples gain nothing from threads; under joblib's process workers
+    # their thread pools would only oversubscribe the cores
+    with threadpool_limits(limits=1):
+        return _run_unit(unit, Path(out), LetterStudyConfig(**config))
+
+
+def coverage(task, positions: np.ndarray, forces: np.ndarray, radius: float = 5e-3) -> float:
+    """Share of the reference letter's points with a written sample (on the paper) within ``radius`` m."""
+    ref, _ = task.reference()
+    on = forces > task.f_deposit
+    if not on.any():
+        return 0.0
+    written = positions[on, :2]
+    near = [np.min(np.linalg.norm(written - r[:2], axis=1)) <= radius for r in ref]
+    return float(np.mean(near))
+
+
+#: A reproduction that writes less of the letter than this share (within 5 mm) is flagged as failed.
+MIN_COVERAGE = 0.9
+
+
+def _run_unit(unit: dict, out: Path, cfg: LetterStudyConfig) -> dict:
+    from netlfd.envs.writing import WritingTask
+    from netlfd.quality import weight_table
+    from netlfd.studies.letter.learning import is_interior
+
+    p, experiment = int(unit["participant"]), unit["experiment"]
+    task = WritingTask()
+    gains = ReproductionGains(**cfg.gains)
+    learned, scored = simulate_demonstrations(cfg, p, experiment)
+    block = None if experiment == "constant" else cfg.block_s
+    table = weight_table(learned, block_s=block)
+    raw = weight_table(scored, block_s=None).raw if experiment == "constant" else table.raw
+    demos_out = []
+    for i, rec in enumerate(scored):
+        entry = {
+            "label": rec.label,
+            "delay_s": rec.mean_delay(),
+            "learned": i < len(learned),
+            "order": rec.meta["order"],
+        }
+        entry.update(_errors(task, rec["x_f"], rec["f_n"]))
+        entry["raw"] = {
+            m: float(np.nanmean(v[i])) if np.isfinite(v[i]).any() else None for m, v in raw.items()
+        }
+        demos_out.append(entry)
+    data = [rec.demonstration(cfg.rate_hz, "contact") for rec in learned]
+    search = cfg.search()
+    shared = None
+    if cfg.state_selection == "shared":
+        # one BIC search on the unweighted demonstrations; every method then fits that many states
+        base = fit_skill(data, rate_hz=cfg.rate_hz, n_states=search, n_iter=cfg.n_iter, random_state=cfg.seed)
+        shared = base
+    results, reproductions = {}, {}
+    for method in cfg.methods:
+        if method in CONSTANT_ONLY:
+            if experiment != "constant":
+                continue
+            best = int(np.argmin([rec.mean_delay() for rec in learned]))
+            results[method] = _errors(task, learned[best]["x_f"], learned[best]["f_n"])
+            results[method]["failed"] = False
+            continue
+        wm, wf = method_weights(table, method, learned, cfg.rate_hz)
+        if shared is not None and method == "no_weight":
+            skill = shared
+        elif shared is not None:
+            skill = fit_skill(
+                data,
+                wm,
+                wf,
+                rate_hz=cfg.rate_hz,
+                n_states=[shared.motion.n_states],
+                n_states_force=[shared.force.n_states],
+                n_iter=cfg.n_iter,
+                random_state=cfg.seed,
+            )
+        else:
+            skill = fit_skill(
+                data, wm, wf, rate_hz=cfg.rate_hz, n_states=search, n_iter=cfg.n_iter, random_state=cfg.seed
+            )
+        rep = reproduce(skill, task, gains)
+        cov = coverage(task, rep["positions"], rep["forces"])
+        results[method] = {
+            **_errors(task, rep["positions"], rep["forces"]),
+            "n_states_motion": int(skill.motion.n_states),
+            "n_states_force": int(skill.force.n_states),
+            "coverage": cov,
+            "failed": bool(cov < MIN_COVERAGE),
+        }
+        step = max(1, int(round(0.01 / 1e-3)))
+        reproductions[method] = np.column_stack([rep["positions"][::step, :2], rep["forces"][::step]])
+    selection = shared if shared is not None else None
+    bic = {}
+    if selection is not None:
+        bic = {
+            "motion": {str(k): v for k, v in selection.bic_motion.items()},
+            "force": {str(k): v for k, v in selection.bic_force.items()},
+            "interior_motion": is_interior(selection.bic_motion),
+            "interior_force": is_interior(selection.bic_force),
+        }
+    demos_h5 = {rec.label: rec.demonstration(100.0, "contact")[:, _FORCE] for rec in scored}
+    _write_trajectories(trajectory_path(out, p, experiment), demos_h5, reproductions)
+    weights = {m: [float(x) for x in table.demonstration_weights(m)] for m in table.weights}
+    blocks = {}
+    if block is not None:
+        # Fig. 8: the block weights of each demonstration over time, with the block's mean delay
+        n_block = int(round(block / learned[0].dt))
+
+        def block_delay(rec, a: int) -> float:
+            return float(np.mean(rec["delay_l2r"][a : a + n_block] + rec["delay_r2l"][a : a + n_block]) / 2)
+
+        pairs = list(zip(table.block_starts, learned, strict=True))
+        blocks = {
+            "t_s": [[float(a * rec.dt) for a in starts] for starts, rec in pairs],
+            "delay_s": [[block_delay(rec, int(a)) for a in starts] for starts, rec in pairs],
+            "weights": {m: [[float(x) for x in w] for w in table.weights[m]] for m in table.weights},
+        }
+    return {"methods": results, "demos": demos_out, "weights": weights, "bic": bic, "blocks": blocks}
+
+
+# -- the study -----------------------------------------------------------------------------------------
+def study_units(cfg: LetterStudyConfig) -> list[dict]:
+    """The work units: one per experiment and participant."""
+    return [{"participant": p, "experiment": e} for e in cfg.experiments for p in range(cfg.participants)]
+
+
+def result_rows(records: list[dict]) -> list[dict]:
+    """One row per experiment, participant and method (the contents of ``results.csv``)."""
+    rows = []
+    for rec in records:
+        unit = rec["unit"]
+        for method, res in rec["result"]["methods"].items():
+            rows.append(
+                {
+                    "experiment": unit["experiment"],
+                    "participant": unit["participant"],
+                    "method": method,
+                    "position_rmse_cm": res["position_rmse_cm"],
+                    "force_rmse_n": res["force_rmse_n"],
+                    "n_states_motion": res.get("n_states_motion", ""),
+                    "n_states_force": res.get("n_states_force", ""),
+                    "failed": res.get("failed", False),
+                }
+            )
+    return rows

@@ -1,4 +1,4 @@
-"""The default main job end to end on a small configuration."""
+"""The main job (`netlfd run`) and the LASA demonstration (`netlfd demo lasa`) end to end."""
 
 import json
 
@@ -35,6 +35,25 @@ def test_closest_point_rmse():
 
 
 def test_cli_run(tmp_path):
-    result = CliRunner().invoke(app, ["run", "--out", str(tmp_path)])
+    result = CliRunner().invoke(app, ["demo", "lasa", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert str(tmp_path.resolve()) in result.output
+
+
+def test_cli_main_job_runs_netlfd_end_to_end(tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["run", "--out", str(out), "--participants", "1", "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    for method in ("No-Weight", "HSSIM", "ForceRMSE_LF", "1-RATE", "Delay_w", "Oracle"):
+        assert method in result.output
+    assert (out / "report.md").exists() and (out / "figures" / "boxplots_constant.png").exists()
+    assert str(out.resolve()) in result.output
+
+
+def test_cli_refuses_bad_main_job_options(tmp_path):
+    a_file = tmp_path / "x"
+    a_file.write_text("")
+    for args in (["--out", str(a_file)], ["--seed", "-1"], ["--participants", "0"]):
+        result = CliRunner().invoke(app, ["run", *args])
+        assert result.exit_code == 2, (args, result.output)
+        assert "Traceback" not in result.output

@@ -21,14 +21,58 @@ study_app.command("insertion")(insertion)
 study_app.command("letter")(letter)
 
 
+demo_app = typer.Typer(no_args_is_help=True, help="Small demonstrations on embedded data.")
+app.add_typer(demo_app, name="demo")
+
+
+def _check_out_folder(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise typer.BadParameter(f"{out} is a file, not a folder", param_hint="--out")
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise typer.BadParameter(f"the seed must be >= 0, got {seed}", param_hint="--seed")
+
+
 @app.command()
 def run(
+    out: Path = typer.Option(Path("results/netlfd"), help="Results folder (resumable)."),
+    seed: int = typer.Option(0, help="Population seed (participants and their sessions)."),
+    participants: int = typer.Option(3, help="Simulated participants."),
+    workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
+) -> None:
+    """The main job: teleoperated letter demonstrations under delay -> weights -> WHSMM vs HSMM ->
+    reproduction on the follower; prints the errors by method and where the report and figures are."""
+    from netlfd.studies.main_job import run_main_job
+
+    _check_out_folder(out)
+    _check_seed(seed)
+    if participants < 1:
+        raise typer.BadParameter(
+            f"need at least 1 participant, got {participants}", param_hint="--participants"
+        )
+    try:
+        table, report = run_main_job(out, seed=seed, participants=participants, workers=workers)
+    except ValueError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(code=2) from err
+    typer.echo(table)
+    typer.echo(f"report: {report.resolve()}")
+    typer.echo(f"figures: {(out / 'figures').resolve()}")
+    typer.echo(f"results written to {out.resolve()}")
+
+
+@demo_app.command("lasa")
+def demo_lasa(
     out: Path = typer.Option(Path("results/lasa"), help="Folder for the summary and figure."),
     seed: int = typer.Option(0, help="Random seed."),
 ) -> None:
-    """Run the main job on the embedded default data set and print where its results are."""
+    """Weighted HSMM + GMR on the LASA CShape demonstrations with degraded copies."""
     from netlfd.studies.lasa import run_lasa
 
+    _check_out_folder(out)
+    _check_seed(seed)
     summary = run_lasa(out=out, seed=seed)
     typer.echo(summary)
     typer.echo(f"results written to {out.resolve()}")

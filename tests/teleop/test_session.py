@@ -97,7 +97,7 @@ def test_participant_population_is_seeded_and_in_range():
     assert a == b and Participant.sample(5) != a
     assert Participant.sample(4, population_seed=1) != a
     pop = [Participant.sample(i) for i in range(200)]
-    for name, (kind, lo, hi) in PARTICIPANT_SPREAD.items():
+    for name, (kind, lo, hi, _stated) in PARTICIPANT_SPREAD.items():
         v = np.array([getattr(p, name) for p in pop])
         assert v.min() >= lo and v.max() <= hi, name
         if kind == "uniform":  # spread over the whole range, not clustered at its middle
@@ -106,6 +106,14 @@ def test_participant_population_is_seeded_and_in_range():
             default = getattr(Participant(), name)
             assert 0.08 < np.std(np.log(v / default)) < 0.25, name
     assert Participant.from_dict(a.to_dict()) == a
+    wide = [Participant.sample(i, mode="range") for i in range(200)]
+    k_h = np.array([p.k_h for p in wide])  # stated range 50-400 N/m, now drawn over all of it
+    assert k_h.min() < 80 and k_h.max() > 370 and abs(np.median(k_h) - 225) < 40
+    assert np.array([p.e_th for p in wide]).std() == pytest.approx(
+        np.array([p.e_th for p in pop]).std(), rel=0.3
+    )
+    with pytest.raises(ValueError, match="mode"):
+        Participant.sample(0, mode="wide")
     with pytest.raises(ValueError, match="index"):
         Participant.sample(2.5)
     with pytest.raises(ValueError, match="e_stop"):

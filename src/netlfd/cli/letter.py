@@ -24,12 +24,14 @@ def letter(
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
     methods: str = typer.Option(None, help="Comma-separated subset of the methods (default: all)."),
     quick: bool = typer.Option(False, help="Tiny run: 2 participants, 3 methods, BIC over 8 or 12 states."),
+    spread: str = typer.Option("lognormal", help="Participant parameters: lognormal (+-20 %) | range."),
+    states: str = typer.Option("shared", help="Numbers of states: shared (unweighted BIC) | per_method."),
 ) -> None:
     """Run (or resume) the letter-writing study: weighted WHSMM learning under constant and time-varying
     delay (NetLfD Sec. V-A, Tables II-III, Fig. 4, 7, 11)."""
     from netlfd.studies.letter import LetterStudyConfig, run_letter_study
 
-    cfg = LetterStudyConfig(participants=participants, seed=seed)
+    cfg = LetterStudyConfig(participants=participants, seed=seed, spread=spread, state_selection=states)
     if quick:
         for name, value in QUICK.items():
             setattr(cfg, name, value)

@@ -109,11 +109,12 @@ def population_cmd(
     out: Path = typer.Option(Path("results/population"), help="Results folder (resumable)."),
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
+    spread: str = typer.Option("lognormal", help="Participant parameters: lognormal (+-20 %) | range."),
 ) -> None:
     """Simulate a population doing the letter protocol; write demos.csv and the Sec. 6.6 checks."""
     from netlfd.studies.population import PopulationConfig, run_population
 
-    cfg = PopulationConfig(participants=participants, seed=seed)
+    cfg = PopulationConfig(participants=participants, seed=seed, spread=spread)
     try:
         cfg.check()
         report = run_population(cfg, out, workers=workers, scheduler=scheduler)

@@ -75,12 +75,15 @@ class PopulationConfig:
         The constant delays, s (NetLfD: 0-0.5 s).
     n_time_varying : int
         Demonstrations under the sinusoidal delay 0.15-0.45 s.
+    spread : {"lognormal", "range"}
+        How participants' parameters are drawn (:meth:`netlfd.teleop.Participant.sample`).
     """
 
     participants: int = 18
     seed: int = 0
     delays: list[float] = field(default_factory=lambda: [0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5])
     n_time_varying: int = 3
+    spread: str = "lognormal"
 
     def check(self) -> None:
         """Refuse a configuration that cannot run, before anything is written."""
@@ -94,6 +97,10 @@ class PopulationConfig:
             raise ValueError("delays must list at least one constant delay")
         if any(not (math.isfinite(d) and 0 <= d < 2) for d in self.delays):
             raise ValueError(f"delays must lie in [0, 2) s, got {self.delays}")
+        from netlfd.teleop.operator import SPREAD_MODES
+
+        if self.spread not in SPREAD_MODES:
+            raise ValueError(f"spread must be one of {SPREAD_MODES}, got {self.spread!r}")
         if int(self.n_time_varying) != self.n_time_varying or self.n_time_varying < 0:
             raise ValueError(f"n_time_varying must be an integer >= 0, got {self.n_time_varying!r}")
 
@@ -135,17 +142,16 @@ def demonstration_row(rec, participant: int) -> dict[str, Any]:
 def participant_rows(unit: dict, config: dict) -> dict:
     """Work unit: one participant's session; returns ``{"rows": [demos.csv rows in trial order]}``."""
     from netlfd.envs.writing import WritingTask
-    from netlfd.teleop import simulate_protocol
+    from netlfd.teleop import Participant, simulate_protocol
 
     cfg = PopulationConfig(**config)
     p = int(unit["participant"])
     recs = simulate_protocol(
         WritingTask(),
-        p,
+        Participant.sample(p, cfg.seed, mode=cfg.spread),
         delays=tuple(cfg.delays),
         n_time_varying=cfg.n_time_varying,
         seed=cfg.seed * 1000 + p,
-        population_seed=cfg.seed,
     )
     return {"rows": [demonstration_row(r, p) for r in recs]}
 
@@ -257,7 +263,8 @@ def write_report(out: Path, cfg: PopulationConfig, rows: list[dict], checks: dic
     lines = [
         "# Simulated operator population (human operator v2.1)",
         "",
-        f"{cfg.participants} participants of population seed {cfg.seed}; per participant a warm-up at d = 0 "
+        f"{cfg.participants} participants of population seed {cfg.seed} (parameter spread: {cfg.spread}); "
+        "per participant a warm-up at d = 0 "
         f"(not recorded), the constant delays {', '.join(f'{d:g}' for d in cfg.delays)} s in its own random "
         f"order, then {cfg.n_time_varying} time-varying demonstrations (0.15-0.45 s, 15 s period) in random "
         "order; DBP 15 %, TDPA-ER. Errors are closest-point RMSE against the reference letter (Sec. 8.4).",

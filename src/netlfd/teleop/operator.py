@@ -45,33 +45,37 @@ __all__ = [
     "N_LAG_DRAWS",
     "operator_noise",
     "PARTICIPANT_SPREAD",
+    "SPREAD_MODES",
 ]
 
-#: Per-participant spread of Sec. 6.5: ``("lognormal", lo, hi)`` is the default times ``exp(log(1.2) z)``
-#: clipped into ``[lo, hi]``; ``("uniform", lo, hi)`` is drawn uniformly. Fields not listed are the same
-#: for every participant.
-PARTICIPANT_SPREAD: dict[str, tuple[str, float, float]] = {
-    "tau_v": ("lognormal", 0.10, 0.30),
-    "tau_h": ("lognormal", 0.08, 0.20),
-    "tau_p": ("lognormal", 0.03, 0.08),
-    "t_n": ("lognormal", 0.08, 0.15),
-    "t_plan": ("lognormal", 4.0, 8.0),
-    "sigma_plan": ("lognormal", 0.5e-3, 1.5e-3),
-    "sigma_force": ("lognormal", 0.10, 0.20),
-    "e_th": ("lognormal", 0.6e-3, 1.6e-3),
-    "e_stop": ("lognormal", 2e-3, 4.5e-3),
-    "t_sub": ("lognormal", 0.15, 0.30),
-    "t_r": ("uniform", 0.25, 0.35),
-    "patience": ("uniform", 0.5, 1.5),
-    "tau_adapt": ("lognormal", 20.0, 60.0),
-    "belief_share": ("uniform", 0.4, 0.8),
-    "d_0": ("lognormal", 0.2, 0.45),
-    "k_h": ("lognormal", 50.0, 400.0),
-    "b_h": ("lognormal", 1.0, 4.0),
-    "w_h": ("lognormal", 0.5, 0.9),
-    "m_h": ("lognormal", 0.05, 0.3),
-    "sigma_sdn": ("lognormal", 0.03, 0.05),
+#: Per-participant spread of Sec. 6.5: ``(kind, lo, hi, stated)``. ``"lognormal"``: the default times
+#: ``exp(log(1.2) z)`` clipped into ``[lo, hi]``; ``"uniform"``: drawn uniformly over ``[lo, hi]`` (the
+#: table says so for kappa and rho). ``stated`` marks a range the specification gives (the others are
+#: admissible bounds of ours). Fields not listed are the same for every participant.
+PARTICIPANT_SPREAD: dict[str, tuple[str, float, float, bool]] = {
+    "tau_v": ("lognormal", 0.10, 0.30, False),
+    "tau_h": ("lognormal", 0.08, 0.20, False),
+    "tau_p": ("lognormal", 0.03, 0.08, False),
+    "t_n": ("lognormal", 0.08, 0.15, True),
+    "t_plan": ("lognormal", 4.0, 8.0, True),
+    "sigma_plan": ("lognormal", 0.5e-3, 1.5e-3, True),
+    "sigma_force": ("lognormal", 0.10, 0.20, True),
+    "e_th": ("lognormal", 0.6e-3, 1.6e-3, False),
+    "e_stop": ("lognormal", 2e-3, 4.5e-3, False),
+    "t_sub": ("lognormal", 0.15, 0.30, True),
+    "t_r": ("uniform", 0.25, 0.35, True),
+    "patience": ("uniform", 0.5, 1.5, True),
+    "tau_adapt": ("lognormal", 20.0, 60.0, True),
+    "belief_share": ("uniform", 0.4, 0.8, True),
+    "d_0": ("lognormal", 0.2, 0.45, False),
+    "k_h": ("lognormal", 50.0, 400.0, True),
+    "b_h": ("lognormal", 1.0, 4.0, False),
+    "w_h": ("lognormal", 0.5, 0.9, True),
+    "m_h": ("lognormal", 0.05, 0.3, False),
+    "sigma_sdn": ("lognormal", 0.03, 0.05, True),
 }
+#: How a participant's parameters are drawn (:meth:`Participant.sample`).
+SPREAD_MODES = ("lognormal", "range")
 
 
 @dataclass(frozen=True)
@@ -219,7 +223,9 @@ class Participant:
             raise ValueError(f"Participant: e_stop ({self.e_stop}) must exceed e_th ({self.e_th})")
 
     @classmethod
-    def sample(cls, index: int, population_seed: int = 0, spread: float = 0.2) -> Participant:
+    def sample(
+        cls, index: int, population_seed: int = 0, spread: float = 0.2, mode: str = "lognormal"
+    ) -> Participant:
         """Participant ``index`` of a seeded population (spreads of :data:`PARTICIPANT_SPREAD`).
 
         Parameters
@@ -230,7 +236,14 @@ class Participant:
             Seed of the population (>= 0).
         spread : float
             Relative log-normal spread (0.2 = "+-20 %").
+        mode : {"lognormal", "range"}
+            Sec. 6.5 reads "per participant log-normal spread +-20 % unless a range is given".
+            ``"lognormal"`` (default): every parameter spreads +-20 % about its default, clipped into its
+            range (uniform where the table says so); ``"range"``: a parameter whose range the specification
+            states is drawn uniformly over that range, the others spread +-20 %.
         """
+        if mode not in SPREAD_MODES:
+            raise ValueError(f"Participant.sample: mode must be one of {SPREAD_MODES}, got {mode!r}")
         if isinstance(index, bool) or not float(index).is_integer() or int(index) < 0:
             raise ValueError(f"Participant.sample: index must be an integer >= 0, got {index!r}")
         if int(population_seed) < 0:
@@ -240,8 +253,8 @@ class Participant:
         sigma = float(np.log1p(spread))
         values: dict[str, float] = {}
         for name in sorted(PARTICIPANT_SPREAD):
-            kind, lo, hi = PARTICIPANT_SPREAD[name]
-            if kind == "uniform":
+            kind, lo, hi, stated = PARTICIPANT_SPREAD[name]
+            if kind == "uniform" or (mode == "range" and stated):
                 values[name] = float(rng.uniform(lo, hi))
             else:
                 z = rng.standard_normal()

@@ -124,6 +124,8 @@ class LetterStudyConfig:
         BIC has an interior minimum.
     state_search : dict
         ``start``, ``step``, ``stop`` and ``patience`` of the search.
+    spread : {"lognormal", "range"}
+        How participants' parameters are drawn (:meth:`netlfd.teleop.Participant.sample`).
     state_selection : {"shared", "per_method"}
         ``"shared"`` (default): the numbers of states are chosen once per participant and experiment by the
         BIC on the unweighted demonstrations and used by every method, so that methods differ by their
@@ -148,6 +150,7 @@ class LetterStudyConfig:
     n_states: list[int] | None = None
     state_search: dict = field(default_factory=lambda: {"start": 4, "step": 4, "stop": 48, "patience": 2})
     state_selection: str = "shared"
+    spread: str = "lognormal"
     n_iter: int = 50
     example_participant: int = 0
     gains: dict = field(default_factory=lambda: asdict(ReproductionGains()))
@@ -170,6 +173,10 @@ class LetterStudyConfig:
             raise ValueError(f"participants must be at least 1, got {self.participants}")
         if not self.methods or not self.experiments:
             raise ValueError("the study needs at least one method and one experiment")
+        from netlfd.teleop.operator import SPREAD_MODES
+
+        if self.spread not in SPREAD_MODES:
+            raise ValueError(f"spread must be one of {SPREAD_MODES}, got {self.spread!r}")
         if self.state_selection not in ("shared", "per_method"):
             raise ValueError(
                 f"state_selection must be 'shared' or 'per_method', got {self.state_selection!r}"

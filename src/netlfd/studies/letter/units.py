@@ -33,16 +33,15 @@ def simulate_demonstrations(cfg: LetterStudyConfig, participant: int, experiment
         Every demonstration of the block (constant: also ``scatter_delays``), for the demonstration scatter.
     """
     from netlfd.envs.writing import WritingTask
-    from netlfd.teleop import simulate_protocol
+    from netlfd.teleop import Participant, simulate_protocol
 
     delays = tuple(float(d) for d in (*cfg.learn_delays, *cfg.scatter_delays))
     recs = simulate_protocol(
         WritingTask(),
-        participant,
+        Participant.sample(participant, cfg.seed, mode=cfg.spread),
         delays=delays,
         n_time_varying=cfg.n_time_varying,
         seed=cfg.seed * 1000 + participant,
-        population_seed=cfg.seed,
         experiments=(experiment,),
     )
     if experiment == "constant":

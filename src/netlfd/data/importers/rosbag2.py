@@ -1,0 +1,337 @@
+"""ROS 2 bags (rosbag2, sqlite3 or mcap storage) through ``rosbags``: pure Python, no ROS install.
+
+SOURCE is a bag folder (``metadata.yaml`` beside the storage file) or a folder of bag folders; each bag is
+one demonstration, or one per run of ``True`` on the segment topic. Messages are read with the bag's own
+message definitions, so custom bags need no type store.
+
+Default mapping (``--map group=topic[:field.path]`` overrides; ``group=`` drops one)::
+
+    position        /follower/pose     x, y, z (m)          PoseStamped, Pose, PointStamped, Point,
+                                                             TransformStamped, Odometry
+    velocity        /follower/twist    vx, vy, vz (m/s)     TwistStamped, Twist, Odometry, Vector3(Stamped)
+    force           /follower/wrench   fx, fy, fz (N)       WrenchStamped, Wrench, Vector3(Stamped)
+    leader_force    /leader/wrench     log channel f_leader (N), the force displayed to the operator
+    leader_command  /leader/pose       its stamps give the leader-to-follower delay
+    joints          (none)             q.<name> (rad), dq.<name> (rad/s) from sensor_msgs/msg/JointState
+    segment         /demo/active       std_msgs/msg/Bool: one demonstration per run of True
+    weight          (none)             std_msgs/msg/Float64(32): user-given per-sample weights
+    e_dissipated    /passivity/dissipated     std_msgs/msg/Float64: cumulative passivity dissipation, J
+    e_output        /passivity/output_energy  std_msgs/msg/Float64: cumulative desired output energy, J
+
+A default topic that the bag lacks is skipped (the velocity then comes from central differences of the
+position, noted in the metadata); a mapped one that it lacks is an error. A sample's time is its header
+stamp (the sender's clock) when the message has a header, else the time the bag logged it; the log time
+is the receive stamp of the packet, so the delay of a stream is ``log time - header stamp`` (clocks
+synchronised, e.g. by PTP or chrony). Times count from the earliest stamp of the demonstration, whose
+``t0_ns`` (ns since the epoch) is in the metadata. The follower force, with its receive stamps, and the
+leader force make the log channels of :mod:`netlfd.data.importers.channels`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from netlfd.data.demonstration import Dataset, Demonstration
+from netlfd.data.importers import Imported
+from netlfd.data.importers.channels import Packets, channel_recording
+from netlfd.data.importers.resampling import Series, learner_view
+
+__all__ = ["DEFAULT_MAP", "read_bags", "bag_folders"]
+
+DEFAULT_MAP = {
+    "position": "/follower/pose",
+    "velocity": "/follower/twist",
+    "force": "/follower/wrench",
+    "leader_force": "/leader/wrench",
+    "leader_command": "/leader/pose",
+    "joints": "",
+    "segment": "/demo/active",
+    "weight": "",
+    "e_dissipated": "/passivity/dissipated",
+    "e_output": "/passivity/output_energy",
+}
+# group -> (columns, unit, default field per message type)
+_POSITION = {
+    "geometry_msgs/msg/PoseStamped": "pose.position",
+    "geometry_msgs/msg/Pose": "position",
+    "geometry_msgs/msg/PointStamped": "point",
+    "geometry_msgs/msg/Point": "",
+    "geometry_msgs/msg/TransformStamped": "transform.translation",
+    "nav_msgs/msg/Odometry": "pose.pose.position",
+}
+_VELOCITY = {
+    "geometry_msgs/msg/TwistStamped": "twist.linear",
+    "geometry_msgs/msg/Twist": "linear",
+    "nav_msgs/msg/Odometry": "twist.twist.linear",
+    "geometry_msgs/msg/Vector3Stamped": "vector",
+    "geometry_msgs/msg/Vector3": "",
+}
+_FORCE = {
+    "geometry_msgs/msg/WrenchStamped": "wrench.force",
+    "geometry_msgs/msg/Wrench": "force",
+    "geometry_msgs/msg/Vector3Stamped": "vector",
+    "geometry_msgs/msg/Vector3": "",
+}
+_SCALAR = {f"std_msgs/msg/{t}": "data" for t in ("Float64", "Float32", "Bool", "Int32", "Int64")}
+_GROUPS = {
+    "position": (("x", "y", "z"), "m", _POSITION),
+    "velocity": (("vx", "vy", "vz"), "m/s", _VELOCITY),
+    "force": (("fx", "fy", "fz"), "N", _FORCE),
+    "leader_force": (("f_leader_x", "f_leader_y", "f_leader_z"), "N", _FORCE),
+    "leader_command": (("x_l", "y_l", "z_l"), "m", {**_POSITION, **_VELOCITY}),
+    "segment": (("active",), "", _SCALAR),
+    "weight": (("weight",), "", _SCALAR),
+    "e_dissipated": (("e_dissipated",), "J", _SCALAR),
+    "e_output": (("e_output",), "J", _SCALAR),
+}
+_LEARNER = ("position", "velocity", "force", "joints")
+
+
+def bag_folders(source: Path) -> list[Path]:
+    """The bag folders of SOURCE: itself, or its sub-folders that hold a ``metadata.yaml``."""
+    if source.is_file():
+        source = source.parent
+    if (source / "metadata.yaml").is_file():
+        return [source]
+    bags = sorted(p for p in source.iterdir() if (p / "metadata.yaml").is_file()) if source.is_dir() else []
+    if not bags:
+        raise ValueError(f"{source} is not a rosbag2 bag folder (no metadata.yaml) nor a folder of bags")
+    return bags
+
+
+def _resolve(msg, path: str, where: str):
+    obj = msg
+    for part in filter(None, path.split(".")):
+        if not hasattr(obj, part):
+            raise ValueError(f"{where}: the message has no field {part!r} (path {path!r})")
+        obj = getattr(obj, part)
+    return obj
+
+
+def _vector(obj, where: str) -> np.ndarray:
+    if all(hasattr(obj, a) for a in "xyz"):
+        return np.array([obj.x, obj.y, obj.z], dtype=np.float64)
+    if isinstance(obj, np.ndarray | list | tuple):
+        return np.asarray(obj, dtype=np.float64).ravel()
+    if isinstance(obj, bool | int | float | np.number | np.bool_):
+        return np.array([float(obj)])
+    raise ValueError(f"{where}: field of type {type(obj).__name__} is not a number, vector or array")
+
+
+def _stamp_ns(msg) -> int | None:
+    header = getattr(msg, "header", None)
+    stamp = getattr(header, "stamp", None)
+    if stamp is None:
+        return None
+    ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return ns if ns > 0 else None
+
+
+class _Stream:
+    """Messages of one mapped topic: send and receive stamps (ns), values, frame."""
+
+    def __init__(self, group: str, topic: str, fld: str | None) -> None:
+        self.group, self.topic, self.field = group, topic, fld
+        self.sent: list[int] = []
+        self.received: list[int] = []
+        self.values: list[np.ndarray] = []
+        self.velocities: list[np.ndarray] = []
+        self.names: list[str] = []
+        self.frame = ""
+
+    def add(self, msg, msgtype: str, log_ns: int, bag: str) -> None:
+        where = f"bag {bag!r}, topic {self.topic} ({msgtype}), message {len(self.values)}"
+        if self.group == "joints":
+            if msgtype != "sensor_msgs/msg/JointState":
+                raise ValueError(f"{where}: joints need sensor_msgs/msg/JointState")
+            q, dq = np.asarray(msg.position, float), np.asarray(msg.velocity, float)
+            if not self.names:
+                self.names = list(msg.name) or [str(i) for i in range(len(q))]
+            if len(q) != len(self.names) or len(dq) not in (0, len(q)):
+                raise ValueError(
+                    f"{where}: {len(q)} positions and {len(dq)} velocities for the joints {self.names} "
+                    "(mismatched dimensions)"
+                )
+            self.values.append(q)
+            self.velocities.append(dq)
+        else:
+            cols, _, defaults = _GROUPS[self.group]
+            fld = self.field if self.field is not None else defaults.get(msgtype)
+            if fld is None:
+                raise ValueError(
+                    f"{where}: no default field for this message type; give one with "
+                    f"--map {self.group}={self.topic}:field.path"
+                )
+            v = _vector(_resolve(msg, fld, where), where)
+            if len(v) != len(cols):
+                raise ValueError(
+                    f"{where}: field {fld or '(message)'} has {len(v)} values, {self.group} needs "
+                    f"{len(cols)} (mismatched dimensions)"
+                )
+            self.values.append(v)
+        header = getattr(msg, "header", None)
+        if header is not None and not self.frame:
+            self.frame = str(getattr(header, "frame_id", ""))
+        stamp = _stamp_ns(msg)
+        self.sent.append(log_ns if stamp is None else stamp)
+        self.received.append(log_ns)
+
+    def series(self, t0_ns: int, window: tuple[int, int] | None, label: str) -> list[Series]:
+        sent = np.asarray(self.sent, dtype=np.int64)
+        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent <= window[1])
+        t = (sent[keep] - t0_ns) * 1e-9
+        src = f"topic {self.topic}" + (f":{self.field}" if self.field else "")
+        if self.group == "joints":
+            out = [
+                Series(t, np.asarray(self.values)[keep], [f"q.{n}" for n in self.names], "rad", src, label)
+            ]
+            if self.velocities and len(self.velocities[0]):
+                dq = np.asarray(self.velocities)[keep]
+                out.append(Series(t, dq, [f"dq.{n}" for n in self.names], "rad/s", src + " velocity", label))
+            return out
+        cols, unit, _ = _GROUPS[self.group]
+        return [Series(t, np.asarray(self.values)[keep], cols, unit, src, label, self.frame)]
+
+    def receive_times(self, t0_ns: int, window: tuple[int, int] | None) -> np.ndarray:
+        sent = np.asarray(self.sent, dtype=np.int64)
+        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent <= window[1])
+        return (np.asarray(self.received, dtype=np.int64)[keep] - t0_ns) * 1e-9
+
+
+def _read_bag(bag: Path, mapping: dict[str, str]) -> tuple[dict[str, _Stream], list[str]]:
+    from rosbags.highlevel import AnyReader
+
+    try:
+        reader = AnyReader([bag])
+        reader.open()
+    except Exception as err:  # rosbags raises its own error classes for every kind of unreadable bag
+        raise ValueError(f"{bag}: not a readable rosbag2 bag ({err})") from err
+    try:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        streams: dict[str, _Stream] = {}
+        for group, value in mapping.items():
+            topic, sep, fld = value.partition(":")
+            if not topic:
+                continue
+            if topic not in topics:
+                if value == DEFAULT_MAP.get(group):
+                    continue  # an absent default topic is simply not there
+                raise ValueError(
+                    f"bag {bag.name!r}: no topic {topic!r} for {group} (topics: {sorted(topics)})"
+                )
+            streams[group] = _Stream(group, topic, fld if sep else None)
+        by_topic: dict[str, list[_Stream]] = {}
+        for s in streams.values():
+            by_topic.setdefault(s.topic, []).append(s)
+        conns = [c for c in reader.connections if c.topic in by_topic]
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            for s in by_topic[conn.topic]:
+                s.add(msg, conn.msgtype, int(log_ns), bag.name)
+    finally:
+        reader.close()
+    return streams, sorted(topics)
+
+
+def _segments(stream: _Stream | None) -> list[tuple[int, int] | None]:
+    if stream is None:
+        return [None]
+    on = np.asarray(stream.values)[:, 0] > 0.5
+    stamps = np.asarray(stream.sent, dtype=np.int64)
+    edges = np.diff(np.concatenate([[0], on.astype(int), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    last = np.iinfo(np.int64).max
+    return [
+        (int(stamps[a]), int(stamps[b]) if b < len(stamps) else last)
+        for a, b in zip(starts, ends, strict=True)
+    ]
+
+
+def _with_velocity(demo: Demonstration) -> Demonstration:
+    pos = demo.channels("x", "y", "z")
+    vel = np.gradient(pos, demo.t, axis=0)
+    meta = dict(demo.meta)
+    meta["units"] = {**meta["units"], "vx": "m/s", "vy": "m/s", "vz": "m/s"}
+    meta["derived"] = {"vx, vy, vz": "central differences of x, y, z on the learner's clock"}
+    cols = (*demo.columns, "vx", "vy", "vz")
+    return Demonstration(np.column_stack([demo.data, vel]), cols, demo.t, demo.weights, meta)
+
+
+def read_bags(
+    source: Path, rate_hz: float | None = None, mapping: dict[str, str] | None = None, tick_hz: float = 1000.0
+) -> Imported:
+    """Demonstrations of one bag or a folder of bags (module docstring).
+
+    Parameters
+    ----------
+    source : Path
+    rate_hz : float, optional
+        Output rate of the learner's view, Hz (None: the shared header stamps of the learner's topics).
+    mapping : dict, optional
+        ``group -> "topic[:field.path]"`` overrides of :data:`DEFAULT_MAP`.
+    tick_hz : float
+        Tick rate of the log channels, Hz.
+
+    Returns
+    -------
+    Imported
+        With log channels for the demonstrations whose bag has both the follower and the leader force.
+    """
+    unknown = sorted(set(mapping or {}) - set(DEFAULT_MAP))
+    if unknown:
+        raise ValueError(f"--map: unknown rosbag2 group(s) {unknown}; choose from {list(DEFAULT_MAP)}")
+    full = {**DEFAULT_MAP, **(mapping or {})}
+    demos, channels = [], []
+    for bag in bag_folders(source):
+        streams, topics = _read_bag(bag, full)
+        learner = [streams[g] for g in _LEARNER if g in streams]
+        if not learner:
+            raise ValueError(
+                f"bag {bag.name!r}: none of the learner's topics "
+                f"{[full[g] for g in _LEARNER if full[g]]} is in the bag (topics: {topics}); map one with --map"
+            )
+        windows = _segments(streams.get("segment"))
+        if not windows:
+            raise ValueError(f"bag {bag.name!r}: the segment topic {streams['segment'].topic} is never True")
+        for k, window in enumerate(windows):
+            label = bag.name if window is None else f"{bag.name}#{k}"
+            used = [s for g, s in streams.items() if g != "segment"]
+            sent = np.concatenate([np.asarray(s.sent, dtype=np.int64) for s in used])
+            if window is not None:
+                sent = sent[(sent >= window[0]) & (sent <= window[1])]
+            if sent.size == 0:
+                raise ValueError(f"demonstration {label!r}: no message inside the segment")
+            t0 = int(sent.min())
+            series = [x for s in learner for x in s.series(t0, window, label)]
+            w = streams["weight"].series(t0, window, label)[0] if "weight" in streams else None
+            meta = {
+                "source": str(bag),
+                "format": "rosbag2",
+                "t0_ns": t0,
+                "topics": {g: s.topic for g, s in streams.items()},
+            }
+            if window is not None:
+                meta["segment"] = k
+            demo = learner_view(series, rate_hz, label, meta, w)
+            if "velocity" not in streams and "position" in streams:
+                demo = _with_velocity(demo)
+            demos.append(demo)
+            if "force" in streams and "leader_force" in streams:
+                ff = streams["force"]
+                follower = Packets(ff.series(t0, window, label)[0], ff.receive_times(t0, window))
+                leader = streams["leader_force"].series(t0, window, label)[0]
+                cmd = None
+                if "leader_command" in streams:
+                    lc = streams["leader_command"]
+                    cmd = Packets(lc.series(t0, window, label)[0], lc.receive_times(t0, window))
+                energies = None
+                if "e_dissipated" in streams and "e_output" in streams:
+                    energies = tuple(
+                        streams[g].series(t0, window, label)[0] for g in ("e_dissipated", "e_output")
+                    )
+                channels.append(
+                    channel_recording(label, follower, leader, cmd, energies, tick_hz, {"t0_ns": t0})
+                )
+    return Imported(Dataset(demos), channels)

@@ -290,7 +290,8 @@ def read_bags(
         if not learner:
             raise ValueError(
                 f"bag {bag.name!r}: none of the learner's topics "
-                f"{[full[g] for g in _LEARNER if full[g]]} is in the bag (topics: {topics}); map one with --map"
+                f"{[full[g] for g in _LEARNER if full[g]]} is in the bag (topics: {topics}); "
+                "map one with --map"
             )
         windows = _segments(streams.get("segment"))
         if not windows:

@@ -32,7 +32,9 @@ from netlfd.quality.hssim import hssim_map
 
 __all__ = [
     "METRICS",
+    "METRIC_SIGNALS",
     "HIGHER_IS_BETTER",
+    "metric_signals",
     "demonstration_metrics",
     "normalise",
     "WeightTable",
@@ -59,12 +61,26 @@ METRIC_TITLES = {
 }
 
 
-# Signals the metrics read: forces either side (HSSIM, ForceRMSE_LF), packet times (alignment, Delay_w),
-# PC dissipation and port energies (RATE), the follower's motion and contact force (Oracle, contact window).
-_METRIC_SIGNALS = (
-    "f_f", "f_l", "held_r2l_tsend", "arrival_r2l", "delay_l2r", "delay_r2l",
-    "w1", "w2", "e2_des", "e4_des", "x_f", "f_n",
-)  # fmt: skip
+# Signals each metric reads: forces either side (HSSIM, ForceRMSE_LF, with the packet times of the
+# alignment), packet delays (Delay_w), PC dissipation and port energies (RATE), the follower's motion and
+# contact force (Oracle). A metric refuses a recording without them; the others are still computed.
+METRIC_SIGNALS = {
+    "hssim": ("f_f", "f_l"),
+    "force_rmse_lf": ("f_f", "f_l"),
+    "one_minus_rate": ("w1", "w2", "e2_des", "e4_des"),
+    "delay_w": ("delay_l2r", "delay_r2l"),
+    "oracle_force": ("x_f", "f_n"),
+    "oracle_position": ("x_f", "f_n"),
+}
+_ALIGNMENT_SIGNALS = {"delay": ("arrival_r2l",), "held_packet": ("held_r2l_tsend",)}
+
+
+def metric_signals(metric: str, alignment: str = "delay") -> tuple[str, ...]:
+    """Signals of a Recording that ``metric`` needs (with the packet times of ``alignment``)."""
+    if metric not in METRIC_SIGNALS:
+        raise ValueError(f"unknown metric {metric!r}; choose from {METRICS}")
+    force = metric in ("hssim", "force_rmse_lf")
+    return METRIC_SIGNALS[metric] + (_ALIGNMENT_SIGNALS.get(alignment, ()) if force else ())
 
 
 def _task_of(rec: Recording) -> WritingTask:
@@ -83,13 +99,14 @@ def _block_mean(values: np.ndarray, mask: np.ndarray, starts: np.ndarray, ends: 
 
 def is_constant_delay(rec: Recording) -> bool:
     """Whether both directions of the recording have one constant delay."""
-    return all(np.ptp(rec[f"delay_{d}"]) < 1e-12 for d in ("l2r", "r2l"))
+    return all(np.ptp(rec.signals.get(f"delay_{d}", [0.0])) < 1e-12 for d in ("l2r", "r2l"))
 
 
 def demonstration_metrics(
     rec: Recording,
     block_s: float | None = None,
     *,
+    metrics=METRICS,
     window: str = "contact",
     task: WritingTask | None = None,
     alignment: str = "delay",
@@ -103,6 +120,9 @@ def demonstration_metrics(
     rec : Recording
     block_s : float, optional
         Block length in s; ``None`` = one value for the whole window.
+    metrics : sequence of str
+        Metrics to compute (default all of :data:`METRICS`); each needs the signals
+        :func:`metric_signals` names and refuses a recording without them.
     window : {"contact", "all"}
         Part of the recording that is scored: from the first to the last tick in contact (the letter
         itself; default; the whole recording if it never touches the paper), or everything including
@@ -119,16 +139,18 @@ def demonstration_metrics(
     Returns
     -------
     values : dict of str to ndarray, shape (n_blocks,)
-        Keys :data:`METRICS`: ``hssim`` in [0, 1], ``force_rmse_lf`` (N), ``one_minus_rate`` in [0, 1],
+        Keys ``metrics``: ``hssim`` in [0, 1], ``force_rmse_lf`` (N), ``one_minus_rate`` in [0, 1],
         ``delay_w`` (the mean one-way delay, s), ``oracle_force`` (N) and ``oracle_position`` (m); NaN marks
         a block without information.
     block_starts : ndarray of int64, shape (n_blocks,)
         First tick of each block.
     """
-    rec.require(_METRIC_SIGNALS, "demonstration_metrics (HSSIM, ForceRMSE_LF, 1-RATE, Delay_w, Oracle)")
+    metrics = tuple(metrics)
+    for m in metrics:
+        rec.require(metric_signals(m, alignment), f"the metric {METRIC_TITLES.get(m, m)}")
     task = _task_of(rec) if task is None else task
     n = rec.n_ticks
-    if float(np.max(rec["delay_r2l"])) >= rec.duration:
+    if "delay_r2l" in rec.signals and float(np.max(rec["delay_r2l"])) >= rec.duration:
         raise ValueError(
             f"demonstration_metrics: recording {rec.label!r}: the delay ({np.max(rec['delay_r2l'])} s) is "
             f"longer than the demonstration ({rec.duration} s)"
@@ -153,41 +175,43 @@ def demonstration_metrics(
     inside = np.zeros(n, dtype=bool)
     inside[lo:hi] = True
 
-    delay = 0.5 * (np.asarray(rec["delay_l2r"]) + np.asarray(rec["delay_r2l"]))
-    ref, test, valid = aligned_forces(rec, alignment, component)
-    if not valid[lo:hi].any():
-        raise ValueError(f"demonstration_metrics: recording {rec.label!r} has no aligned force sample")
-    diff = np.reshape(test - ref, (n, -1))
-    err2 = np.sum(diff**2, axis=1)
-    k0 = int(np.argmax(valid))
-    local = np.zeros(n)
-    local[k0:] = hssim_map(ref[k0:], test[k0:], fs=1.0 / rec.dt, **(hssim_kwargs or {}))
-    scored = valid & inside
-    out = {
-        "hssim": _block_mean(local, scored, starts, ends),
-        "force_rmse_lf": np.sqrt(_block_mean(err2, scored, starts, ends)),
-        "delay_w": _block_mean(delay, inside, starts, ends),
-    }
-    # RATE from the energy increments inside each block (spec 4.7)
-    sig = rec.signals
-    w = np.concatenate([[0.0], sig["w1"].sum(axis=1) + sig["w2"].sum(axis=1)])
-    e = np.concatenate([[0.0], sig["e2_des"].sum(axis=1) + sig["e4_des"].sum(axis=1)])
-    dw, de = w[ends] - w[starts], e[ends] - e[starts]
-    rate = np.clip(dw / (de + 1e-9), 0.0, 1.0)
-    out["one_minus_rate"] = np.where(de < 1e-6, np.nan, 1.0 - rate)
-    if block_s is None:
-        pos, frc = evaluate_trajectory(task, rec["x_f"][lo:hi], rec["f_n"][lo:hi])
-        out["oracle_position"] = np.array([pos])
-        out["oracle_force"] = np.array([frc])
-    else:
-        contact = (np.asarray(rec["f_n"]) > task.f_deposit) & inside
-        dist = np.zeros(n)
-        ferr = np.zeros(n)
-        if contact.any():
-            dist[contact], ferr[contact] = sample_errors(task, rec["x_f"][contact], rec["f_n"][contact])
-        out["oracle_position"] = np.sqrt(_block_mean(dist**2, contact, starts, ends))
-        out["oracle_force"] = np.sqrt(_block_mean(ferr**2, contact, starts, ends))
-    return {m: out[m] for m in METRICS}, starts
+    out = {}
+    if "hssim" in metrics or "force_rmse_lf" in metrics:
+        ref, test, valid = aligned_forces(rec, alignment, component)
+        if not valid[lo:hi].any():
+            raise ValueError(f"demonstration_metrics: recording {rec.label!r} has no aligned force sample")
+        diff = np.reshape(test - ref, (n, -1))
+        err2 = np.sum(diff**2, axis=1)
+        k0 = int(np.argmax(valid))
+        local = np.zeros(n)
+        local[k0:] = hssim_map(ref[k0:], test[k0:], fs=1.0 / rec.dt, **(hssim_kwargs or {}))
+        scored = valid & inside
+        out["hssim"] = _block_mean(local, scored, starts, ends)
+        out["force_rmse_lf"] = np.sqrt(_block_mean(err2, scored, starts, ends))
+    if "delay_w" in metrics:
+        delay = 0.5 * (np.asarray(rec["delay_l2r"]) + np.asarray(rec["delay_r2l"]))
+        out["delay_w"] = _block_mean(delay, inside, starts, ends)
+    if "one_minus_rate" in metrics:  # RATE from the energy increments inside each block (spec 4.7)
+        sig = rec.signals
+        w = np.concatenate([[0.0], sig["w1"].sum(axis=1) + sig["w2"].sum(axis=1)])
+        e = np.concatenate([[0.0], sig["e2_des"].sum(axis=1) + sig["e4_des"].sum(axis=1)])
+        dw, de = w[ends] - w[starts], e[ends] - e[starts]
+        rate = np.clip(dw / (de + 1e-9), 0.0, 1.0)
+        out["one_minus_rate"] = np.where(de < 1e-6, np.nan, 1.0 - rate)
+    if {"oracle_force", "oracle_position"} & set(metrics):
+        if block_s is None:
+            pos, frc = evaluate_trajectory(task, rec["x_f"][lo:hi], rec["f_n"][lo:hi])
+            out["oracle_position"] = np.array([pos])
+            out["oracle_force"] = np.array([frc])
+        else:
+            contact = (np.asarray(rec["f_n"]) > task.f_deposit) & inside
+            dist = np.zeros(n)
+            ferr = np.zeros(n)
+            if contact.any():
+                dist[contact], ferr[contact] = sample_errors(task, rec["x_f"][contact], rec["f_n"][contact])
+            out["oracle_position"] = np.sqrt(_block_mean(dist**2, contact, starts, ends))
+            out["oracle_force"] = np.sqrt(_block_mean(ferr**2, contact, starts, ends))
+    return {m: out[m] for m in metrics}, starts
 
 
 def normalise(values: list[np.ndarray], higher_is_better: bool) -> list[np.ndarray]:
@@ -307,7 +331,9 @@ class WeightTable:
         return path
 
 
-def weight_table(recordings: list[Recording], block_s: float | None | str = "auto", **kwargs) -> WeightTable:
+def weight_table(
+    recordings: list[Recording], block_s: float | None | str = "auto", metrics=METRICS, **kwargs
+) -> WeightTable:
     """Metrics and Table-I weights of one participant's demonstrations.
 
     Parameters
@@ -315,7 +341,9 @@ def weight_table(recordings: list[Recording], block_s: float | None | str = "aut
     recordings : list of Recording
     block_s : float, None or "auto"
         Block length in s; None: per demonstration; "auto" (default): per demonstration when every
-        recording has a constant delay, else 1 s blocks (NetLfD).
+        recording has a constant delay (or logs none), else 1 s blocks (NetLfD).
+    metrics : sequence of str
+        Metrics to compute (default all); see :func:`demonstration_metrics`.
     **kwargs
         Passed to :func:`demonstration_metrics`.
     """
@@ -323,17 +351,18 @@ def weight_table(recordings: list[Recording], block_s: float | None | str = "aut
         raise ValueError("weight_table: no recordings")
     if block_s == "auto":
         block_s = None if all(is_constant_delay(r) for r in recordings) else 1.0
-    raw: dict[str, list[np.ndarray]] = {m: [] for m in METRICS}
+    raw: dict[str, list[np.ndarray]] = {m: [] for m in metrics}
     starts = []
     for rec in recordings:
-        vals, st = demonstration_metrics(rec, block_s, **kwargs)
+        vals, st = demonstration_metrics(rec, block_s, metrics=metrics, **kwargs)
         starts.append(st)
-        for m in METRICS:
+        for m in metrics:
             raw[m].append(vals[m])
-    weights = {m: normalise(raw[m], HIGHER_IS_BETTER[m]) for m in METRICS}
+    weights = {m: normalise(raw[m], HIGHER_IS_BETTER[m]) for m in metrics}
+    has_delay = [{"delay_l2r", "delay_r2l"} <= r.signals.keys() for r in recordings]
     return WeightTable(
         labels=[r.label for r in recordings],
-        delays=[r.mean_delay() for r in recordings],
+        delays=[r.mean_delay() if d else float("nan") for r, d in zip(recordings, has_delay, strict=True)],
         block_s=block_s,  # type: ignore[arg-type]
         block_starts=starts,
         raw=raw,
@@ -352,4 +381,5 @@ def sample_weights(
     """Per-sample weights of ``metric`` aligned with each ``Recording.demonstration(rate_hz, segment)``."""
     if metric not in METRICS:
         raise ValueError(f"sample_weights: unknown metric {metric!r}; choose from {METRICS}")
-    return weight_table(recordings, block_s, **kwargs).per_sample(metric, recordings, rate_hz, segment)
+    table = weight_table(recordings, block_s, metrics=(metric,), **kwargs)
+    return table.per_sample(metric, recordings, rate_hz, segment)

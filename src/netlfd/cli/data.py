@@ -1,0 +1,127 @@
+"""``netlfd data import|weights|example``: your own demonstrations into a data set, and their weights."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from netlfd.cli._errors import fail, user_errors
+
+data_app = typer.Typer(no_args_is_help=True, help="Import recorded demonstrations and weight them.")
+
+_METRIC_ALIASES = {"delay": "delay_w", "1-rate": "one_minus_rate", "rate": "one_minus_rate"}
+
+
+@data_app.command("import")
+def import_cmd(
+    source: Path = typer.Argument(
+        ..., help="Bag folder (or folder of bags), LeRobot folder, CSV file/folder, .h5."
+    ),
+    out: Path = typer.Option(Path("demos.h5"), "--out", "-o", help="Data set to write (HDF5)."),
+    rate: float | None = typer.Option(
+        None, help="Output rate, Hz (default: keep the source's shared stamps)."
+    ),
+    map_: list[str] = typer.Option([], "--map", help="channel=field overrides, comma-separated or repeated."),
+    fmt: str | None = typer.Option(
+        None, "--format", help="rosbag2 | lerobot | csv | netlfd (default: detect)."
+    ),
+    time: str = typer.Option("t", help="CSV: name of the time column (s)."),
+    tick_rate: float = typer.Option(1000.0, help="rosbag2: tick rate of the leader/follower channels, Hz."),
+) -> None:
+    """Import demonstrations into OUT, with their leader/follower channels beside it when logged."""
+    from netlfd.data.importers import detect_format, import_source, parse_map
+
+    with user_errors():
+        fmt = detect_format(source) if fmt is None else fmt
+        options = {"csv": {"time": time}, "rosbag2": {"tick_hz": tick_rate}}.get(fmt, {})
+        imported = import_source(source, fmt, rate, parse_map(map_), **options)
+        written = imported.save(out)
+    ds = imported.dataset
+    lengths = [len(d) for d in ds.demonstrations]
+    typer.echo(
+        f"{len(ds)} demonstrations from {fmt} ({min(lengths)}-{max(lengths)} samples), "
+        f"columns {', '.join(ds.columns)}"
+    )
+    if ds.sample_weight() is not None:
+        typer.echo("user-given weights imported")
+    side = (
+        f" and {written[1]} (leader/follower channels)"
+        if len(written) > 1
+        else " (no leader/follower channels)"
+    )
+    typer.echo(f"wrote {written[0]}{side}")
+
+
+@data_app.command("weights")
+def weights_cmd(
+    dataset: Path = typer.Argument(..., help="Data set written by `netlfd data import`."),
+    metric: str = typer.Option("hssim", help="hssim | force_rmse_lf | delay | one_minus_rate."),
+    block: str = typer.Option("auto", help="Block length in s, none (per demonstration) or auto."),
+    column: str | None = typer.Option(None, help="Take this column as the weights, as it is, instead."),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Write here instead of updating DATASET."),
+) -> None:
+    """Weight the demonstrations of DATASET by a transparency metric of their logs (or a column)."""
+    import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    from netlfd.data import Dataset, Demonstration
+    from netlfd.data.importers import Imported, load_channels
+    from netlfd.quality.from_logs import LOG_METRICS, dataset_weights
+
+    metric = _METRIC_ALIASES.get(metric, metric)
+    with user_errors():
+        ds = Dataset.load(dataset)
+        channels = load_channels(dataset)
+        if column is not None:
+            if column not in ds.columns:
+                fail(f"no column {column!r} for the weights; the data set has {list(ds.columns)}")
+            weights = [d.channels(column)[:, 0] for d in ds.demonstrations]
+            for d, w in zip(ds.demonstrations, weights, strict=True):
+                if not np.all(np.isfinite(w)) or np.any(w < 0):
+                    i = int(np.argmax(~np.isfinite(w) | (w < 0)))
+                    fail(
+                        f"demonstration {d.meta.get('label', '')!r}: weight {w[i]} at sample {i} is not >= 0"
+                    )
+            info = {"kind": "user", "source": f"column {column!r}"}
+            raw = None
+        else:
+            if metric not in LOG_METRICS:
+                fail(f"unknown metric {metric!r}; choose from hssim, force_rmse_lf, delay, one_minus_rate")
+            block_s: float | None | str = (
+                "auto" if block == "auto" else None if block == "none" else float(block)
+            )
+            weights, table = dataset_weights(ds, channels, metric, block_s)
+            info = {"kind": "metric", "metric": metric, "block_s": table.block_s, "normalisation": "Table I"}
+            raw = table.raw[metric]
+        demos = [
+            Demonstration(d.data, d.columns, d.t, w, {**d.meta, "weights": info})
+            for d, w in zip(ds.demonstrations, weights, strict=True)
+        ]
+        written = Imported(Dataset(demos), channels).save(out or dataset)
+    title = f"weights from {info.get('metric', info.get('source'))}"
+    tab = Table(title=title)
+    for name in ("Demo", "Samples", "Mean weight", "Min weight", *(["Raw (mean)"] if raw else [])):
+        tab.add_column(name, justify="left" if name == "Demo" else "right")
+    for i, (d, w) in enumerate(zip(demos, weights, strict=True)):
+        cells = [str(d.meta.get("label", i)), str(len(w)), f"{np.mean(w):.3f}", f"{np.min(w):.3f}"]
+        if raw:
+            r = raw[i][np.isfinite(raw[i])]
+            cells.append(f"{np.mean(r):.4g}" if r.size else "-")
+        tab.add_row(*cells)
+    Console().print(tab)
+    typer.echo(f"wrote {written[0]}")
+
+
+@data_app.command("example")
+def example_cmd(
+    out: Path = typer.Option(Path("netlfd-example"), "--out", "-o", help="Empty folder to write into."),
+) -> None:
+    """Write small example demonstrations: rosbag2 bags (sqlite3, mcap), a LeRobot v3 folder, CSV files."""
+    from netlfd.data.examples import write_examples
+
+    with user_errors():
+        paths = write_examples(out)
+    for kind, p in paths.items():
+        typer.echo(f"{kind}: {p}")

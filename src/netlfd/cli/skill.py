@@ -1,0 +1,144 @@
+"""``netlfd learn|reproduce|inspect``: a weighted skill from a data set, its reproduction, its model card."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from netlfd.cli._errors import fail, user_errors
+
+__all__ = ["learn_cmd", "reproduce_cmd", "inspect_cmd"]
+
+
+def _names(text: str, what: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        fail(f"{what}: give channel names separated by commas")
+    return names
+
+
+def _numbers(text: str | None, what: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [float(s) for s in text.split(",")]
+    except ValueError:
+        fail(f"{what} must be numbers separated by commas, got {text!r}")
+    return None
+
+
+def learn_cmd(
+    dataset: Path = typer.Argument(
+        ..., help="Data set (netlfd data import; weighted by netlfd data weights)."
+    ),
+    model: str = typer.Option("whsmm", help="whsmm | wtp-hsmm."),
+    inputs: str = typer.Option(..., "--in", help="Input channels, e.g. x,y,z."),
+    outputs: str = typer.Option(
+        ..., "--out-dims", help="Output channels, e.g. vx,vy,vz (rates of the inputs first)."
+    ),
+    frames: str | None = typer.Option(None, help="wtp-hsmm task frames: start,end (default both)."),
+    states: str = typer.Option("auto", help="Number of states, or auto (BIC over 2-8)."),
+    seed: int = typer.Option(0, help="random_state of the model."),
+    out: Path = typer.Option(
+        Path("skill.npz"), "--output", "-o", help="Model file (.npz); the card goes beside."
+    ),
+) -> None:
+    """Learn a weighted HSMM / TP-HSMM skill from DATASET; write the model, its card and a figure."""
+    from rich.progress import Progress
+
+    from netlfd.data import Dataset
+    from netlfd.plots.skill import plot_skill
+    from netlfd.skill import learn
+
+    ins, outs = _names(inputs, "--in"), _names(outputs, "--out-dims")
+    kinds = _names(frames, "--frames") if frames is not None else None
+    if states != "auto" and not states.isdigit():
+        fail(f"--states must be a positive integer or auto, got {states!r}")
+    n_states: int | str = "auto" if states == "auto" else int(states)
+    with user_errors():
+        ds = Dataset.load(dataset)
+        with Progress(transient=True) as bar:
+            task = bar.add_task("BIC", total=7 if n_states == "auto" else None)
+
+            def tick(n: int, bic: float) -> None:
+                bar.update(task, advance=1, description=f"{n} states: BIC {bic:.1f}")
+
+            skill = learn(
+                ds, ins, outs, model, n_states, kinds, random_state=seed, progress=tick, source=dataset.name
+            )
+        npz, card = skill.save(out)
+        png = plot_skill(skill, ds, npz.with_suffix(".png"))
+    w = skill.card["weights"]
+    typer.echo(
+        f"{skill.card['model']}: {skill.card['n_states']} states ({skill.card['states']['criterion']}) from "
+        f"{skill.card['n_demonstrations']} demonstrations, weights {w['kind']}"
+    )
+    typer.echo(f"wrote {npz}, {card} and {png}")
+
+
+def reproduce_cmd(
+    skill_file: Path = typer.Argument(..., help="Model file written by netlfd learn."),
+    start: str = typer.Option(..., help="Initial inputs, e.g. 0,0,0.05."),
+    end: str | None = typer.Option(None, help="End point (wtp-hsmm with an end frame)."),
+    method: str = typer.Option("gmr", help="gmr | lqt."),
+    steps: int | None = typer.Option(None, help="Horizon in samples (default: mean demonstration length)."),
+    data: Path | None = typer.Option(None, help="Data set to draw under the reproduction."),
+    out: Path = typer.Option(
+        Path("trajectory.csv"), "--output", "-o", help="CSV to write; a PNG goes beside."
+    ),
+) -> None:
+    """Reproduce a skill from START (and END) by GMR or LQT; write the trajectory as CSV and a plot."""
+    from netlfd.data import Dataset
+    from netlfd.plots.skill import plot_reproduction
+    from netlfd.skill import Skill, reproduce_skill
+
+    with user_errors():
+        skill = Skill.load(skill_file)
+        traj = reproduce_skill(skill, _numbers(start, "--start"), _numbers(end, "--end"), method, steps)
+        csv = traj.to_csv(out, skill.card.get("units"))
+        png = plot_reproduction(traj, out.with_suffix(".png"), Dataset.load(data) if data else None)
+    typer.echo(f"{len(traj.t)} steps of {traj.t[1] - traj.t[0]:g} s by {method}; wrote {csv} and {png}")
+
+
+def inspect_cmd(
+    skill_file: Path = typer.Argument(..., help="Model file written by netlfd learn."),
+    as_json: bool = typer.Option(False, "--json", help="Print the card as JSON."),
+) -> None:
+    """Print the model card of a skill."""
+    from netlfd.skill import read_card
+
+    with user_errors():
+        card = read_card(skill_file)
+    if as_json:
+        typer.echo(json.dumps(card, indent=2))
+        return
+    units = card.get("units", {})
+
+    def channels(names: list[str]) -> str:
+        return ", ".join(f"{n} [{units[n]}]" if units.get(n) else n for n in names)
+
+    st = card["states"]
+    scores = st.get("scores")
+    w = card["weights"]
+    lines = [
+        f"model       {card['model']} ({card['class']}), file {card.get('model_file')}",
+        f"inputs      {channels(card['inputs'])}",
+        f"outputs     {channels(card['outputs'])}",
+        f"states      {card['n_states']} ({st['criterion']})"
+        + (f"; BIC {', '.join(f'{k}: {v:.1f}' for k, v in scores.items())}" if scores else ""),
+        f"frames      {', '.join(card['frames']) if card.get('frames') else 'none'}",
+        f"weights     {w['kind']}"
+        + (f" {w.get('metric') or w.get('source')}" if w["kind"] != "none" else "")
+        + (
+            f"; mean per demonstration {[round(x, 3) for x in w['per_demonstration_mean']]}"
+            if "per_demonstration_mean" in w
+            else ""
+        ),
+        f"samples     dt {card['dt']:g} s, mean length {card['mean_length']}, "
+        f"{card['n_demonstrations']} demonstrations",
+        f"data        {card['data'].get('file')} sha256 {card['data']['sha256']}",
+        f"netlfd      {card['netlfd_version']}",
+    ]
+    typer.echo("\n".join(lines))

@@ -100,8 +100,6 @@ def read_csv(
         w = None
         if weight is not None:
             w = Series(t, data[:, names.index(weight)], ("weight",), "", f"column {weight!r}", label)
-            if np.any(w.values < 0):
-                raise ValueError(f"demonstration {label!r}: weight column {weight!r} has negative values")
         demos.append(learner_view(series, rate_hz, label, {"source": str(path), "format": "csv"}, w))
     try:
         return Imported(Dataset(demos))

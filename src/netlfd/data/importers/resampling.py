@@ -148,6 +148,9 @@ def learner_view(
     """
     if not series:
         raise ValueError(f"demonstration {label!r}: no channels to import")
+    if weight is not None and np.any(weight.values < 0):
+        i = int(np.argmax(weight.values[:, 0] < 0))
+        raise ValueError(f"demonstration {label!r}: the weight ({weight.source}) is negative at sample {i}")
     if rate_hz is None:
         t = series[0].t
         for s in [*series[1:], *([weight] if weight is not None else [])]:

@@ -180,7 +180,7 @@ class _Stream:
 
     def series(self, t0_ns: int, window: tuple[int, int] | None, label: str) -> list[Series]:
         sent = np.asarray(self.sent, dtype=np.int64)
-        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent <= window[1])
+        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent < window[1])
         t = (sent[keep] - t0_ns) * 1e-9
         src = f"topic {self.topic}" + (f":{self.field}" if self.field else "")
         if self.group == "joints":
@@ -196,7 +196,7 @@ class _Stream:
 
     def receive_times(self, t0_ns: int, window: tuple[int, int] | None) -> np.ndarray:
         sent = np.asarray(self.sent, dtype=np.int64)
-        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent <= window[1])
+        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent < window[1])
         return (np.asarray(self.received, dtype=np.int64)[keep] - t0_ns) * 1e-9
 
 
@@ -236,6 +236,7 @@ def _read_bag(bag: Path, mapping: dict[str, str]) -> tuple[dict[str, _Stream], l
 
 
 def _segments(stream: _Stream | None) -> list[tuple[int, int] | None]:
+    """Half-open stamp windows ``[first True, next False)`` of the segment topic (None: the whole bag)."""
     if stream is None:
         return [None]
     on = np.asarray(stream.values)[:, 0] > 0.5
@@ -301,7 +302,7 @@ def read_bags(
             used = [s for g, s in streams.items() if g != "segment"]
             sent = np.concatenate([np.asarray(s.sent, dtype=np.int64) for s in used])
             if window is not None:
-                sent = sent[(sent >= window[0]) & (sent <= window[1])]
+                sent = sent[(sent >= window[0]) & (sent < window[1])]
             if sent.size == 0:
                 raise ValueError(f"demonstration {label!r}: no message inside the segment")
             t0 = int(sent.min())

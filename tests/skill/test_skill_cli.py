@@ -35,6 +35,9 @@ def test_walk_through(files, tmp_path):
     demos = tmp_path / "demos.h5"
     out = run("data", "import", files["bags"], "--out", demos).output
     assert "3 demonstrations from rosbag2" in out and "leader/follower channels" in out
+    run("data", "import", files["bags"], "--out", tmp_path / "50.h5", "--rate", "50")
+    slow = Dataset.load(tmp_path / "50.h5")
+    assert slow[0].meta["resampling"]["rate_hz"] == 50.0 and np.allclose(np.diff(slow[0].t), 0.02)
     out = run("data", "weights", demos, "--metric", "hssim", "--block", "0.2").output
     assert "demo-0" in out and "demo-2" in out
     ds = Dataset.load(demos)
@@ -106,6 +109,10 @@ def test_cli_skill_equals_python_api(tmp_path, files):
         "-o",
         tmp_path / "c.npz",
     )
+    run("data", "import", folder, "-o", tmp_path / "c0.h5")  # w as a column, taken as the weights as it is
+    run("data", "weights", tmp_path / "c0.h5", "--column", "w")
+    for d, w in zip(Dataset.load(tmp_path / "c0.h5"), weights):
+        assert np.array_equal(d.weights, w) and d.meta["weights"]["kind"] == "user"
     cli = load(tmp_path / "c.npz")
     api = HSMM(n_states=3, topology="left-right", init="kbins", random_state=0).fit(
         arrays, sample_weight=weights

@@ -67,7 +67,7 @@ def plot_skill(skill: Skill, dataset: Dataset, path: str | Path, dpi: int = 110)
         xlabel="t [s]",
         ylabel="weight",
         ylim=(-0.02, 1.05),
-        title=f"weights ({skill.card['weights']['kind']})",
+        title=f"weights ({_weight_name(skill.card['weights'])})",
     )
     b.legend(fontsize=7)
     fig.tight_layout()
@@ -75,6 +75,10 @@ def plot_skill(skill: Skill, dataset: Dataset, path: str | Path, dpi: int = 110)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def _weight_name(w: dict) -> str:
+    return str(w.get("metric") or w.get("source") or w["kind"])
 
 
 def plot_reproduction(

@@ -219,13 +219,18 @@ def write_lerobot(root: str | Path, demos: list[ExampleDemo], fps: int = 100, pe
 
 
 def write_csv(path: str | Path, demo: ExampleDemo) -> Path:
-    """Write a demonstration as CSV: ``t [s]``, position (m), velocity (m/s) and force (N) columns."""
+    """Write a demonstration as CSV: ``t [s]``, position (m), velocity (m/s), force (N) and ``rating``.
+
+    ``rating`` is a user-given quality in [0, 1] (here 1 minus the delay in s), to import as weights.
+    """
     header = ["t [s]"] + [
         f"{c} [{u}]"
         for cs, u in ((("x", "y", "z"), "m"), (("vx", "vy", "vz"), "m/s"), (("fx", "fy", "fz"), "N"))
         for c in cs
     ]
-    data = np.column_stack([demo.t, demo.position, demo.velocity, demo.force])
+    header.append("rating")
+    rating = np.full(len(demo.t), 1.0 - demo.delay)
+    data = np.column_stack([demo.t, demo.position, demo.velocity, demo.force, rating])
     path = Path(path)
     np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
     return path

@@ -78,7 +78,7 @@ def test_lerobot_episodes_across_files(tmp_path):
         assert d.meta["episode_index"] == e and d.meta["label"] == f"episode-{e}"
         want = np.column_stack([demo.position, demo.velocity, demo.force]).astype(np.float32)
         np.testing.assert_array_equal(d.data, want.astype(np.float64))
-        np.testing.assert_array_equal(d.t, (np.arange(len(demo.t)) / 100).astype(np.float32).astype(float))
+        np.testing.assert_array_equal(d.t, np.arange(len(demo.t)) / 100)  # float32 stamps snapped to k / fps
     mapped = import_source(tmp_path / "lr", mapping=parse_map("px=observation.state[0],z="))
     d = mapped.dataset[1]
     assert d.columns[:2] == ("x", "y") and d.columns[-1] == "px" and "z" not in d.columns

@@ -194,6 +194,7 @@ def _bad_inputs(root, files):
         "no channels": (["data", "weights", csv_h5], "no leader/follower log channels"),
         "unknown metric": (["data", "weights", csv_h5, "--metric", "magic"], "unknown metric 'magic'"),
         "weights of junk": (["data", "weights", root / "junk.h5"], "not a readable HDF5 file"),
+        "bad block": (["data", "weights", csv_h5, "--block", "abc"], "--block must be a length in s"),
         "weight column": (["data", "weights", csv_h5, "--column", "w"], "no column 'w'"),
         "unknown channel": (["learn", csv_h5, "--in", "x", "--out-dims", "vz"], "unknown channels ['vz']"),
         "bad states": (["learn", csv_h5, "--in", "x", "--out-dims", "y", "--states", "many"], "--states"),

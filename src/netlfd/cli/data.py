@@ -13,6 +13,15 @@ data_app = typer.Typer(no_args_is_help=True, help="Import recorded demonstration
 _METRIC_ALIASES = {"delay": "delay_w", "1-rate": "one_minus_rate", "rate": "one_minus_rate"}
 
 
+def _block(text: str) -> float | None | str:
+    if text in ("auto", "none"):
+        return None if text == "none" else text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--block must be a length in s, none or auto, got {text!r}") from None
+
+
 @data_app.command("import")
 def import_cmd(
     source: Path = typer.Argument(
@@ -89,9 +98,7 @@ def weights_cmd(
         else:
             if metric not in LOG_METRICS:
                 fail(f"unknown metric {metric!r}; choose from hssim, force_rmse_lf, delay, one_minus_rate")
-            block_s: float | None | str = (
-                "auto" if block == "auto" else None if block == "none" else float(block)
-            )
+            block_s = _block(block)
             weights, table = dataset_weights(ds, channels, metric, block_s)
             info = {"kind": "metric", "metric": metric, "block_s": table.block_s, "normalisation": "Table I"}
             raw = table.raw[metric]

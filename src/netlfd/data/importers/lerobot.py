@@ -11,6 +11,7 @@ effort or torque as ``<feature>.<name>`` (without the ``observation.`` prefix). 
 channel=feature[i]`` takes one component, ``--map channel=feature`` a whole feature (columns
 ``channel.<name>``), ``--map column=`` leaves a default column out and ``--map weight=feature[i]`` gives
 the per-sample weights. LeRobot stores no units (recorded as unknown) and no leader/follower packet stamps.
+Its float32 time stamps are snapped to the frame clock ``k / fps`` when they are those frames.
 """
 
 from __future__ import annotations
@@ -119,6 +120,18 @@ def _column(table, name: str, k: int, path: Path) -> np.ndarray:
     return np.asarray(col, dtype=np.float64).reshape(len(col), 1)
 
 
+def _frame_clock(t: np.ndarray, fps) -> np.ndarray:
+    """Stamps ``k / fps`` (float64) when the stored float32 stamps are those frames, else the stamps.
+
+    LeRobot writes ``timestamp = frame_index / fps`` in float32, whose rounding (up to ~1e-7 s) would make
+    the clock look non-uniform to the learner.
+    """
+    if not fps or not np.isfinite(float(fps)) or float(fps) <= 0:
+        return t
+    k = np.round(t * float(fps))
+    return k / float(fps) if np.all(np.abs(t * float(fps) - k) < 1e-3) else t
+
+
 def read_lerobot(
     source: Path, rate_hz: float | None = None, mapping: dict[str, str] | None = None
 ) -> Imported:
@@ -182,7 +195,7 @@ def read_lerobot(
     for e in sorted(chunks):
         label = f"episode-{e}"
         parts = chunks[e]  # an episode may continue in the next file
-        t = np.concatenate([p[0] for p in parts])
+        t = _frame_clock(np.concatenate([p[0] for p in parts]), info.get("fps"))
         vals = {f: np.concatenate([p[2][f] for p in parts]) for f in wanted}
         series = [Series(t, vals[f][:, i], (ch,), "", f"{f}[{i}]", label) for ch, (f, i) in columns.items()]
         w = (

@@ -9,7 +9,7 @@ from netlfd.data.examples import EPOCH_NS, write_bag, write_csv, write_lerobot
 from netlfd.data.importers import import_source, load_channels, parse_map
 from netlfd.data.importers.resampling import Series, learner_view
 
-from helpers.importer_fixtures import float_bag, segment_bag, tiny_demos
+from helpers.importer_fixtures import float_bag, joint_bag, segment_bag, tiny_demos
 
 
 @pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
@@ -57,6 +57,22 @@ def test_bag_segments_and_folder_of_bags(tmp_path):
     ds = import_source(tmp_path / "many", mapping={"position": "/leader/pose", "velocity": ""}).dataset
     assert len(ds) == 2 and ds.columns[:3] == ("x", "y", "z") and "vx" in ds.columns
     assert ds[1].meta["topics"]["position"] == "/leader/pose"
+
+
+def test_joint_states(tmp_path):
+    q = np.column_stack([np.linspace(0, 1, 12), np.linspace(1, -1, 12)])
+    dq = np.gradient(q, 0.01, axis=0)
+    joint_bag(tmp_path / "j", q, dq)
+    (d,) = import_source(tmp_path / "j", mapping={"joints": "/follower/joint_states"}).dataset
+    assert d.columns == ("q.j1", "q.j2", "dq.j1", "dq.j2")
+    np.testing.assert_array_equal(d.data, np.column_stack([q, dq]))
+    assert d.meta["units"]["q.j1"] == "rad" and d.meta["units"]["dq.j2"] == "rad/s"
+    ragged = [q[0], q[1], q[2, :1]]  # a message with one joint fewer
+    joint_bag(tmp_path / "r", ragged, [dq[0], dq[1], dq[2, :1]])
+    with pytest.raises(
+        ValueError, match=r"message 2: 1 positions and 1 velocities for the joints \['j1', 'j2'\]"
+    ):
+        import_source(tmp_path / "r", mapping={"joints": "/follower/joint_states"})
 
 
 def test_lerobot_episodes_across_files(tmp_path):

@@ -12,7 +12,7 @@ import numpy as np
 
 from netlfd.data.examples import EPOCH_NS, example_demos, write_bag, write_csv, write_lerobot
 
-__all__ = ["tiny_demos", "segment_bag", "float_bag", "write_all"]
+__all__ = ["tiny_demos", "segment_bag", "float_bag", "joint_bag", "write_all"]
 
 
 def tiny_demos(n: int = 2, duration: float = 0.6):
@@ -36,6 +36,30 @@ def float_bag(path: Path, stamps_ns, values, storage: str = "sqlite3", topic: st
                 T["std_msgs/msg/Header"](stamp, "world"), T["geometry_msgs/msg/Point"](*map(float, v))
             )
             w.write(c, EPOCH_NS + k * 10_000_000, ts.serialize_cdr(msg, msg.__msgtype__))
+    return path
+
+
+def joint_bag(path: Path, q: np.ndarray, dq: np.ndarray, names=("j1", "j2")) -> Path:
+    """A bag of ``/follower/joint_states`` (JointState) at 100 Hz; ``q[k]`` may vary in length."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    with Writer(path, version=9) as w:
+        c = w.add_connection("/follower/joint_states", "sensor_msgs/msg/JointState", typestore=ts)
+        for k in range(len(q)):
+            ns = EPOCH_NS + k * 10_000_000
+            stamp = T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+            qk = np.asarray(q[k], dtype=float)
+            msg = T["sensor_msgs/msg/JointState"](
+                T["std_msgs/msg/Header"](stamp, "base"),
+                list(names[: len(qk)]),
+                qk,
+                np.asarray(dq[k], dtype=float),
+                np.zeros(0),
+            )
+            w.write(c, ns, ts.serialize_cdr(msg, msg.__msgtype__))
     return path
 
 

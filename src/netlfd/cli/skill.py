@@ -51,6 +51,7 @@ def learn_cmd(
     from netlfd.data import Dataset
     from netlfd.plots.skill import plot_skill
     from netlfd.skill import learn
+    from netlfd.skill.learn import CANDIDATES
 
     ins, outs = _names(inputs, "--in"), _names(outputs, "--out-dims")
     kinds = _names(frames, "--frames") if frames is not None else None
@@ -60,7 +61,7 @@ def learn_cmd(
     with user_errors():
         ds = Dataset.load(dataset)
         with Progress(transient=True) as bar:
-            task = bar.add_task("BIC", total=7 if n_states == "auto" else None)
+            task = bar.add_task("BIC", total=len(CANDIDATES) if n_states == "auto" else None)
 
             def tick(n: int, bic: float) -> None:
                 bar.update(task, advance=1, description=f"{n} states: BIC {bic:.1f}")

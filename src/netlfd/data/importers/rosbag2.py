@@ -178,10 +178,14 @@ class _Stream:
         self.sent.append(log_ns if stamp is None else stamp)
         self.received.append(log_ns)
 
-    def series(self, t0_ns: int, window: tuple[int, int] | None, label: str) -> list[Series]:
+    def _keep(self, window: tuple[int, int] | None) -> np.ndarray:
+        """Messages sent inside the half-open segment window (all without one)."""
         sent = np.asarray(self.sent, dtype=np.int64)
-        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent < window[1])
-        t = (sent[keep] - t0_ns) * 1e-9
+        return np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent < window[1])
+
+    def series(self, t0_ns: int, window: tuple[int, int] | None, label: str) -> list[Series]:
+        keep = self._keep(window)
+        t = (np.asarray(self.sent, dtype=np.int64)[keep] - t0_ns) * 1e-9
         src = f"topic {self.topic}" + (f":{self.field}" if self.field else "")
         if self.group == "joints":
             out = [
@@ -195,9 +199,7 @@ class _Stream:
         return [Series(t, np.asarray(self.values)[keep], cols, unit, src, label, self.frame)]
 
     def receive_times(self, t0_ns: int, window: tuple[int, int] | None) -> np.ndarray:
-        sent = np.asarray(self.sent, dtype=np.int64)
-        keep = np.ones(len(sent), bool) if window is None else (sent >= window[0]) & (sent < window[1])
-        return (np.asarray(self.received, dtype=np.int64)[keep] - t0_ns) * 1e-9
+        return (np.asarray(self.received, dtype=np.int64)[self._keep(window)] - t0_ns) * 1e-9
 
 
 def _read_bag(bag: Path, mapping: dict[str, str]) -> tuple[dict[str, _Stream], list[str]]:
@@ -227,7 +229,10 @@ def _read_bag(bag: Path, mapping: dict[str, str]) -> tuple[dict[str, _Stream], l
             by_topic.setdefault(s.topic, []).append(s)
         conns = [c for c in reader.connections if c.topic in by_topic]
         for conn, log_ns, raw in reader.messages(connections=conns):
-            msg = reader.deserialize(raw, conn.msgtype)
+            try:
+                msg = reader.deserialize(raw, conn.msgtype)
+            except Exception as err:  # a truncated or foreign payload; rosbags has no common error base
+                raise ValueError(f"bag {bag.name!r}, topic {conn.topic}: unreadable message ({err})") from err
             for s in by_topic[conn.topic]:
                 s.add(msg, conn.msgtype, int(log_ns), bag.name)
     finally:

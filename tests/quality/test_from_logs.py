@@ -9,6 +9,7 @@ from netlfd.data.examples import example_demos, write_bag
 from netlfd.data.importers import import_source
 from netlfd.data.importers.channels import Packets, channel_recording
 from netlfd.data.importers.resampling import Series
+from netlfd.envs.writing import WritingTask
 from netlfd.quality import demonstration_metrics, sample_weights
 from netlfd.quality.from_logs import LOG_METRICS, dataset_weights, log_weight_table
 from netlfd.teleop import simulate
@@ -18,7 +19,8 @@ from helpers.importer_fixtures import tiny_demos
 
 @pytest.fixture(scope="module")
 def recs():
-    return [simulate(participant=2, delay=d, seed=i) for i, d in enumerate((0.1, 0.4))]
+    # the task positionally: the simulator's first argument (required once the worlds hand it a task)
+    return [simulate(WritingTask(), participant=2, delay=d, seed=i) for i, d in enumerate((0.1, 0.4))]
 
 
 @pytest.mark.parametrize("block", [None, 1.0])

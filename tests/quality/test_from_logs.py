@@ -4,7 +4,7 @@ naming the missing channels, the packet-delay alignment, and the ranking of degr
 import numpy as np
 import pytest
 
-from netlfd.data import Dataset, Demonstration, save_recordings
+from netlfd.data import Dataset, Demonstration, Recording, save_recordings
 from netlfd.data.examples import example_demos, write_bag
 from netlfd.data.importers import import_source
 from netlfd.data.importers.channels import Packets, channel_recording
@@ -40,6 +40,17 @@ def test_one_metric_alone_equals_its_value_among_all(recs):
         alone, s = demonstration_metrics(recs[1], 1.0, metrics=(m,))
         assert list(alone) == [m] and np.array_equal(s, starts)
         np.testing.assert_array_equal(alone[m], full[m])
+
+
+def test_a_metric_needs_only_its_signals(recs):
+    r = recs[0]
+    no_energy = Recording(
+        {k: v for k, v in r.signals.items() if k not in ("w1", "e2_des")}, r.dt, r.meta, r.info
+    )
+    vals, _ = demonstration_metrics(no_energy, None, metrics=("hssim", "delay_w"))
+    assert set(vals) == {"hssim", "delay_w"}
+    with pytest.raises(ValueError, match=r"1-RATE needs the signals \['w1', 'e2_des'\]"):
+        demonstration_metrics(no_energy, None, metrics=("one_minus_rate",))
 
 
 def _aligned_log(delay: float, gain: float = 1.0):

@@ -55,7 +55,8 @@ def test_bag_segments_and_folder_of_bags(tmp_path):
     for m, demo in enumerate(demos):
         write_bag(tmp_path / "many" / f"b{m}", demo, "mcap")
     ds = import_source(tmp_path / "many", mapping={"position": "/leader/pose", "velocity": ""}).dataset
-    assert len(ds) == 2 and ds.columns[:3] == ("x", "y", "z") and "vx" in ds.columns
+    assert len(ds) == 2 and ds.columns == ("x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz")
+    np.testing.assert_allclose(ds[0].channels("vx")[:, 0], np.gradient(demos[0].position[:, 0], demos[0].t))
     assert ds[1].meta["topics"]["position"] == "/leader/pose"
 
 

@@ -261,8 +261,11 @@ def _with_velocity(demo: Demonstration) -> Demonstration:
     meta = dict(demo.meta)
     meta["units"] = {**meta["units"], "vx": "m/s", "vy": "m/s", "vz": "m/s"}
     meta["derived"] = {"vx, vy, vz": "central differences of x, y, z on the learner's clock"}
-    cols = (*demo.columns, "vx", "vy", "vz")
-    return Demonstration(np.column_stack([demo.data, vel]), cols, demo.t, demo.weights, meta)
+    # right after the position, where a twist topic would have put them, so bags with and without one agree
+    at = demo.columns.index("z") + 1
+    cols = (*demo.columns[:at], "vx", "vy", "vz", *demo.columns[at:])
+    data = np.column_stack([demo.data[:, :at], vel, demo.data[:, at:]])
+    return Demonstration(data, cols, demo.t, demo.weights, meta)
 
 
 def read_bags(
@@ -341,4 +344,9 @@ def read_bags(
                 channels.append(
                     channel_recording(label, follower, leader, cmd, energies, tick_hz, {"t0_ns": t0})
                 )
-    return Imported(Dataset(demos), channels)
+    try:
+        return Imported(Dataset(demos), channels)
+    except ValueError as err:
+        raise ValueError(
+            f"{source}: the bags give different channels; map the same topics in each ({err})"
+        ) from err

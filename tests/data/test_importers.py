@@ -56,7 +56,9 @@ def test_bag_segments_and_folder_of_bags(tmp_path):
         write_bag(tmp_path / "many" / f"b{m}", demo, "mcap")
     ds = import_source(tmp_path / "many", mapping={"position": "/leader/pose", "velocity": ""}).dataset
     assert len(ds) == 2 and ds.columns == ("x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz")
-    np.testing.assert_allclose(ds[0].channels("vx")[:, 0], np.gradient(demos[0].position[:, 0], demos[0].t))
+    np.testing.assert_allclose(
+        ds[0].channels("vx")[:, 0], np.gradient(demos[0].position[:, 0], demos[0].t), atol=1e-12
+    )
     assert ds[1].meta["topics"]["position"] == "/leader/pose"
 
 

@@ -207,3 +207,21 @@ def test_protocol_carries_the_belief_in_trial_order():
         simulate_protocol(LETTER, 2, experiments=("other",))
     with pytest.raises(ValueError, match="belief"):
         simulate_protocol(LETTER, 2, belief=0.3)
+
+
+def test_a_recording_does_not_depend_on_its_time_limit():
+    lossy = Channel(SinusoidalDelay.netlfd(1), loss_r2l=0.1)
+    a = simulate(LETTER, 1, lossy, seed=3, max_duration=40)
+    b = simulate(LETTER, 1, lossy, seed=3, max_duration=70)
+    assert a.meta["completed"] and a.n_ticks == b.n_ticks
+    for name in a.signals:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    # a slow demonstration outlasts the first, shorter attempt: the retry gives the same recording
+    p = Participant(tau_adapt=1e6)
+    slow = simulate(LETTER, p, 0.0, belief=1.2, seed=0, max_duration=60)  # pace 1 / (1 + 1.2 / 0.3)
+    assert slow.meta["completed"] and slow.duration > 2.5 * p.t_plan + 8.0
+    longer = simulate(LETTER, p, 0.0, belief=1.2, seed=0, max_duration=90)
+    np.testing.assert_array_equal(slow["x_f"], longer["x_f"])
+    cut = simulate(LETTER, p, 0.0, belief=1.2, seed=0, max_duration=20)
+    assert not cut.meta["completed"] and cut.n_ticks == 20_000
+    np.testing.assert_array_equal(cut["x_f"], slow["x_f"][:20_000])

@@ -217,6 +217,9 @@ class Channel:
     def schedule(self, n_ticks: int, dt: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """Per-tick delays, arrival ticks and losses for ``n_ticks`` ticks.
 
+        The schedule of ``n`` ticks is the first ``n`` ticks of any longer one drawn with the same ``rng``
+        seed (one loss draw per tick for both directions), so a recording does not depend on its time limit.
+
         Returns
         -------
         dict with ``delay_l2r``, ``delay_r2l`` (s, shape (T,)), ``arrival_l2r``, ``arrival_r2l`` (int64,
@@ -227,14 +230,14 @@ class Channel:
         outage = np.zeros(n_ticks, dtype=bool)
         for a, b in self.interruptions:
             outage |= (t >= a) & (t < b)
-        for name, prof, p in (
-            ("l2r", self.forward, self.loss_l2r),
-            ("r2l", self.backward, self.loss_r2l),
+        draws = rng.random((n_ticks, 2)) if self.loss_l2r > 0 or self.loss_r2l > 0 else None
+        for j, (name, prof, p) in enumerate(
+            (("l2r", self.forward, self.loss_l2r), ("r2l", self.backward, self.loss_r2l))
         ):
             d = prof(t)  # type: ignore[operator]
             out[f"delay_{name}"] = d
             out[f"arrival_{name}"] = arrival_ticks(d, dt)
-            lost = rng.random(n_ticks) < p if p > 0 else np.zeros(n_ticks, dtype=bool)
+            lost = draws[:, j] < p if draws is not None and p > 0 else np.zeros(n_ticks, dtype=bool)
             out[f"lost_{name}"] = lost | outage
         return out
 

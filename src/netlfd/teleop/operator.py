@@ -384,7 +384,8 @@ def operator_noise(
 
     Perception and remnant noise is white noise low-passed at 10 Hz (2nd-order Butterworth), execution noise
     white noise through the neuromuscular lag ``t_n``; the participant's sigmas multiply them in the kernel.
-    Tremor is 8-12 Hz band-limited noise already scaled to ``tremor_rms`` N.
+    Tremor is 8-12 Hz band-limited noise already scaled to ``tremor_rms`` N. The white noise is drawn tick
+    by tick and the filters are causal, so ``n`` ticks are the first ``n`` of any longer draw.
 
     Returns
     -------
@@ -392,12 +393,13 @@ def operator_noise(
     """
     fs = 1.0 / dt
     out = np.zeros((len(NOISE_COLUMNS), n_ticks))
+    white = rng.standard_normal((n_ticks, 13)).T
     b, a = signal.butter(2, 10.0, fs=fs)
-    out[0:4] = _unit_lowpass(rng.standard_normal((4, n_ticks)), b, a)
+    out[0:4] = _unit_lowpass(white[0:4], b, a)
     alpha = dt / participant.t_n
     lag_b, lag_a = np.array([alpha]), np.array([1.0, alpha - 1.0])
-    out[4:10] = _unit_lowpass(rng.standard_normal((6, n_ticks)), lag_b, lag_a)
+    out[4:10] = _unit_lowpass(white[4:10], lag_b, lag_a)
     if participant.tremor_rms > 0:
         bb, ab = signal.butter(2, [8.0, 12.0], btype="bandpass", fs=fs)
-        out[10:13] = participant.tremor_rms * _unit_lowpass(rng.standard_normal((3, n_ticks)), bb, ab)
+        out[10:13] = participant.tremor_rms * _unit_lowpass(white[10:13], bb, ab)
     return out

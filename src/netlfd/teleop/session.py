@@ -124,11 +124,14 @@ def build_inputs(
     max_duration: float | None = None,
     hold_end: float = 1.0,
     population_seed: int = 0,
+    first_attempt: bool = False,
 ) -> tuple[tuple, dict]:
     """Arguments of :func:`netlfd.teleop._loop.run_session` and the metadata of the recording.
 
-    Parameters are those of :func:`simulate`. Returns ``(kernel_args, extra)``; ``kernel_args[-1]`` is the
-    log array to fill, ``extra`` holds ``meta`` and the channel ``schedule``.
+    Parameters are those of :func:`simulate`; with ``first_attempt`` the inputs cover only the time most
+    demonstrations need (:func:`simulate` retries with the whole ``max_duration`` when that runs out).
+    Returns ``(kernel_args, extra)``; ``kernel_args[-1]`` is the log array to fill, ``extra`` holds
+    ``meta``, the channel ``schedule``, the task and ``n_max`` (ticks of the whole time limit).
     """
     task = _as_task(task)
     participant, index = _as_participant(participant, population_seed)
@@ -158,7 +161,8 @@ def build_inputs(
         raise ValueError(f"simulate: max_duration ({max_duration} s) must exceed twice t_plan")
     if not (math.isfinite(hold_end) and hold_end >= 0):
         raise ValueError(f"simulate: hold_end must be finite and >= 0 s, got {hold_end}")
-    n = int(round(max_duration / DT))
+    n_max = int(round(max_duration / DT))
+    n = min(n_max, int(round((2.5 * participant.t_plan + 8.0) / DT))) if first_attempt else n_max
     trial = draw_trial(participant, belief, np.random.default_rng([int(seed), _STATE]))
     k_loop = loop_stiffness(participant, controller.kp, task.env("k_env"))
     noise = operator_noise(n, participant, np.random.default_rng([int(seed), _NOISE]), DT)
@@ -235,7 +239,7 @@ def build_inputs(
         "max_duration": float(max_duration),
         "hold_end": float(hold_end),
     }
-    return args, {"meta": meta, "schedule": sched, "task": task}
+    return args, {"meta": meta, "schedule": sched, "task": task, "n_max": n_max}
 
 
 def simulate(
@@ -307,8 +311,29 @@ def simulate(
         max_duration=max_duration,
         hold_end=hold_end,
         population_seed=population_seed,
+        first_attempt=True,
     )
     n_used = int(_loop.run_session(*args))
+    if n_used == args[-1].shape[0] and extra["n_max"] > n_used:
+        # the first, shorter attempt ran out of time: the same demonstration with the full time limit (every
+        # per-tick input is a prefix of the longer one, so its first ticks are exactly these)
+        args, extra = build_inputs(
+            task,
+            participant,
+            delay,
+            belief=belief,
+            deadband=deadband,
+            passivity=passivity,
+            device=device,
+            controller=controller,
+            seed=seed,
+            visual_delay=visual_delay,
+            max_duration=max_duration,
+            hold_end=hold_end,
+            population_seed=population_seed,
+            first_attempt=False,
+        )
+        n_used = int(_loop.run_session(*args))
     meta = extra["meta"]
     meta["completed"] = bool(n_used < args[-1].shape[0])
     meta["label"] = label if label is not None else f"p{meta['participant_index']}-s{seed}"

@@ -1,8 +1,10 @@
 """Simulated bilateral haptic teleoperation (NetLfD setting).
 
 Channel (delays, loss, interruptions), perceptual-deadband codec with ZOH, energy observers with standard
-TDPA and TDPA-ER passivity controllers, Touch-like leader and follower, a seeded human-operator model and
-the 1 kHz loop ``simulate(...) -> Recording``. Imports nothing of learning (``netlfd.models``).
+TDPA and TDPA-ER passivity controllers, Touch-like leader and follower, the seeded human operator v2.1, and
+the 1 kHz loop ``simulate(task, participant, delay, ...) -> Recording`` on the world a
+:class:`TeleopTask` describes; ``simulate_protocol`` runs a participant's whole trial sequence. Imports
+nothing of learning and no particular world.
 """
 
 from netlfd.data.recording import DEMONSTRATION_COLUMNS, Recording
@@ -11,7 +13,8 @@ from netlfd.teleop.config import ControllerParams, DeadbandConfig, DeviceParams,
 from netlfd.teleop.deadband import deadband_encode
 from netlfd.teleop.operator import Participant
 from netlfd.teleop.passivity import block_dissipation_ratio, dissipation_ratio, energy_margin
-from netlfd.teleop.session import CONSTANT_DELAYS, simulate, simulate_protocol
+from netlfd.teleop.session import CONSTANT_DELAYS, simulate, simulate_protocol, trial_sequence
+from netlfd.teleop.task import TeleopTask
 
 __all__ = [
     "Channel",
@@ -31,5 +34,7 @@ __all__ = [
     "energy_margin",
     "simulate",
     "simulate_protocol",
+    "trial_sequence",
+    "TeleopTask",
     "CONSTANT_DELAYS",
 ]

@@ -297,10 +297,7 @@ def simulate(
         (:data:`CHANNEL_SIGNALS`) and the metadata (task, participant, trial state, belief at start and
         end, settings, seeds).
     """
-    args, extra = build_inputs(
-        task,
-        participant,
-        delay,
+    options = dict(
         belief=belief,
         deadband=deadband,
         passivity=passivity,
@@ -311,28 +308,13 @@ def simulate(
         max_duration=max_duration,
         hold_end=hold_end,
         population_seed=population_seed,
-        first_attempt=True,
     )
+    args, extra = build_inputs(task, participant, delay, first_attempt=True, **options)
     n_used = int(_loop.run_session(*args))
     if n_used == args[-1].shape[0] and extra["n_max"] > n_used:
         # the first, shorter attempt ran out of time: the same demonstration with the full time limit (every
         # per-tick input is a prefix of the longer one, so its first ticks are exactly these)
-        args, extra = build_inputs(
-            task,
-            participant,
-            delay,
-            belief=belief,
-            deadband=deadband,
-            passivity=passivity,
-            device=device,
-            controller=controller,
-            seed=seed,
-            visual_delay=visual_delay,
-            max_duration=max_duration,
-            hold_end=hold_end,
-            population_seed=population_seed,
-            first_attempt=False,
-        )
+        args, extra = build_inputs(task, participant, delay, first_attempt=False, **options)
         n_used = int(_loop.run_session(*args))
     meta = extra["meta"]
     meta["completed"] = bool(n_used < args[-1].shape[0])

@@ -221,7 +221,8 @@ def hsmm_viterbi(log_startprob, log_transmat, log_duration, log_survival, log_fr
 
     Returns
     -------
-    log_prob : float
+    log_prob : float, ``-inf`` (or NaN) when no segmentation has a finite score; then ``path`` is not
+        a segmentation (entries -1) and the caller must refuse it
     path : (T,) int64 array of states
     """
     n_samples, n_states = log_frameprob.shape
@@ -261,15 +262,21 @@ def hsmm_viterbi(log_startprob, log_transmat, log_duration, log_survival, log_fr
             v = begin[s, i] + cum[t + 1, i] - cum[s, i] + log_survival[i, d - 1]
             if v > best:
                 best, best_i, best_d = v, i, d
-    path = np.empty(n_samples, dtype=np.int64)
+    path = np.full(n_samples, -1, dtype=np.int64)
+    if not best > _NEG_INF:  # also NaN: no segmentation has a finite score, there is nothing to trace
+        return best, path
     state, dur, stop = best_i, best_d, n_samples
-    while stop > 0:
+    # Each pass moves ``stop`` back by ``dur >= 1`` samples; a broken back-pointer (possible only with
+    # non-finite scores upstream) ends the trace instead of looping without progress.
+    while stop > 0 and dur >= 1 and state >= 0:
         start = stop - dur
         for u in range(start, stop):
             path[u] = state
         if start == 0:
-            break
+            return best, path
         state = begin_from[start, state]
         stop = start
+        if state < 0:
+            break
         dur = end_dur[stop - 1, state]
-    return best, path
+    return _NEG_INF, path

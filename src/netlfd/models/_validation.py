@@ -7,10 +7,17 @@ from collections.abc import Sequence
 import numpy as np
 
 ArrayLike = np.ndarray | Sequence[np.ndarray]
+# A log-density below this is a sample ~1e125 standard deviations away: meaningless, and the kernels'
+# cumulative sums over a demonstration of such values would overflow to -inf (then NaN).
+_MIN_LOG_DENSITY = -1e250
 
 
 def as_sequences(
-    X: ArrayLike, n_features: int | None = None, min_length: int = 2, name: str = "X"
+    X: ArrayLike,
+    n_features: int | None = None,
+    min_length: int = 2,
+    name: str = "X",
+    max_abs: float = np.inf,
 ) -> list[np.ndarray]:
     """Return demonstrations as a list of C-contiguous float64 ``(T_m, D)`` arrays.
 
@@ -24,12 +31,14 @@ def as_sequences(
         Fewest samples a demonstration may have.
     name : str
         Name of the argument, used in error messages.
+    max_abs : float
+        Largest magnitude allowed (fitting refuses values whose squares overflow float64).
 
     Raises
     ------
     ValueError
-        On an empty list, a non-2-D or too short demonstration, mismatched dimensions or NaN/inf values;
-        the message names the demonstration and, for non-finite values, the sample.
+        On an empty list, a non-2-D or too short demonstration, mismatched dimensions, NaN/inf values or
+        values beyond ``max_abs``; the message names the demonstration and, for bad values, the sample.
     """
     if isinstance(X, np.ndarray) and X.ndim == 2:
         seqs = [X]
@@ -56,6 +65,13 @@ def as_sequences(
             t, j = np.argwhere(bad)[0]
             raise ValueError(
                 f"{name}: demonstration {m} has a non-finite value ({x[t, j]}) at sample {t}, dimension {j}"
+            )
+        big = np.abs(x) > max_abs
+        if big.any():
+            t, j = np.argwhere(big)[0]
+            raise ValueError(
+                f"{name}: demonstration {m} has a value of {x[t, j]} at sample {t}, dimension {j}, beyond "
+                f"{max_abs:g}: its variance would overflow float64 (rescale the data)"
             )
         out.append(np.ascontiguousarray(x))
     return out
@@ -122,3 +138,46 @@ def check_n_states(n_states: int, n_samples: int) -> None:
         raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
     if n_states > n_samples:
         raise ValueError(f"n_states={n_states} exceeds the {n_samples} samples with non-zero weight")
+
+
+def check_scores(
+    log_b: np.ndarray, demos: Sequence[int] = (0,), bounds: Sequence[int] | None = None, name: str = "X"
+) -> np.ndarray:
+    """Refuse non-finite emission log-densities before they reach a kernel.
+
+    A Gaussian with a regularised covariance gives every finite sample a finite log-density, so a NaN, an
+    infinity or a value below -1e250 means the sample lies too far from the model for float64 (about
+    1e125 standard deviations and beyond) or the model holds non-finite or degenerate parameters; either
+    would make the recursions return NaN or a meaningless path.
+
+    Parameters
+    ----------
+    log_b : (T, K) array
+        Log-densities of the samples of one demonstration, or of several stacked ones.
+    demos : sequence of int
+        Index of each stacked demonstration (for the message).
+    bounds : sequence of int, optional
+        Row where each stacked demonstration starts; ``None`` for a single demonstration.
+    name : str
+        Name of the argument the samples came from.
+
+    Returns
+    -------
+    log_b, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the demonstration, the sample and the state.
+    """
+    bad = ~(log_b > _MIN_LOG_DENSITY) | ~np.isfinite(log_b)
+    if not bad.any():
+        return log_b
+    t, k = (int(v) for v in np.argwhere(bad)[0])
+    part = 0 if bounds is None else int(np.searchsorted(bounds, t, side="right")) - 1
+    sample = t - (0 if bounds is None else int(bounds[part]))
+    raise ValueError(
+        f"{name}: demonstration {demos[part]}, sample {sample}: the log-density under state {k} is "
+        f"{log_b[t, k]} (the sample is too far from the model for float64, or the model holds "
+        "non-finite or degenerate parameters)"
+    )

@@ -10,10 +10,12 @@ from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
 
 from netlfd.models import gaussian
-from netlfd.models._validation import as_sequences, as_weights, check_n_states
+from netlfd.models._validation import as_sequences, as_weights, check_n_states, check_scores
 
 COVARIANCE_TYPES = ("full", "diag")
 INITS = ("kmeans", "kbins", "random")
+# Squares of larger values (second moments, covariances) overflow float64 (max ~1.8e308).
+MAX_FIT_MAGNITUDE = 1e150
 
 
 def nearest(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
@@ -109,7 +111,7 @@ class GaussianEmissionModel(BaseEstimator):
         return float(np.mean([len(x) for x, w in zip(seqs, weights, strict=True) if w.any()]))
 
     def _prepare(self, X, sample_weight, min_length: int) -> tuple[list, list]:
-        seqs = as_sequences(X, min_length=min_length)
+        seqs = as_sequences(X, min_length=min_length, max_abs=MAX_FIT_MAGNITUDE)
         weights = as_weights(sample_weight, [len(x) for x in seqs])
         check_n_states(self.n_states, int(sum(np.count_nonzero(w) for w in weights)))
         self.n_features_in_ = seqs[0].shape[1]
@@ -121,8 +123,9 @@ class GaussianEmissionModel(BaseEstimator):
         return as_sequences(X, n_features=self.means_.shape[1], min_length=min_length)
 
     # -- emissions ----------------------------------------------------------------------------
-    def _log_emission(self, X: np.ndarray) -> np.ndarray:
-        return gaussian.log_density(X, self.means_, self.covariances_)
+    def _log_emission(self, X: np.ndarray, demos=(0,), bounds=None) -> np.ndarray:
+        """Checked log-densities ``(T, K)`` of one demonstration, or of stacked ones starting at ``bounds``."""
+        return check_scores(gaussian.log_density(X, self.means_, self.covariances_), demos, bounds)
 
     def log_emission(self, X: np.ndarray) -> np.ndarray:
         """Log-density of each sample under each state's Gaussian.

@@ -80,16 +80,17 @@ class GaussianMixture(GaussianEmissionModel):
         elif not hasattr(self, "weights_"):
             raise ValueError("weights_ must be set before fit when 'w' is not in init_params")
         self.monitor_ = Monitor(self.tol, self.n_iter)
+        bounds = np.cumsum([0] + [len(x) for x in seqs[:-1]])
         for _ in range(self.n_iter):
-            log_lik, resp = self._responsibilities(X_all)
+            log_lik, resp = self._responsibilities(X_all, range(len(seqs)), bounds)
             self.monitor_.report(float(w_all @ log_lik))
             self._m_step(X_all, w_all, resp)
             if self.monitor_.converged:
                 break
         return self
 
-    def _responsibilities(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        log_joint = self._log_emission(X) + np.log(np.maximum(self.weights_, 1e-300))
+    def _responsibilities(self, X: np.ndarray, demos=(0,), bounds=None) -> tuple[np.ndarray, np.ndarray]:
+        log_joint = self._log_emission(X, demos, bounds) + np.log(np.maximum(self.weights_, 1e-300))
         log_lik = logsumexp(log_joint, axis=1)
         return log_lik, np.exp(log_joint - log_lik[:, None])
 
@@ -104,7 +105,7 @@ class GaussianMixture(GaussianEmissionModel):
     def score(self, X) -> float:
         """Total log-likelihood of all samples of all demonstrations (not the per-sample mean)."""
         seqs = self._check_fitted_input(X)
-        return float(sum(self._responsibilities(x)[0].sum() for x in seqs))
+        return float(sum(self._responsibilities(x, (m,))[0].sum() for m, x in enumerate(seqs)))
 
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Log-likelihood ``log p(x_t)`` of each row of a ``(T, D)`` array."""

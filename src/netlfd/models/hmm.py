@@ -135,13 +135,19 @@ class GaussianHMM(GaussianEmissionModel):
                 raise ValueError(f"{name} must be non-negative and sum to 1 (per row)")
             setattr(self, name, value)
 
-    def _forward_backward(self, log_frameprob: np.ndarray, trans_weight: np.ndarray):
+    def _forward_backward(self, log_frameprob: np.ndarray, trans_weight: np.ndarray, demo: int = 0):
         log_lik, post, xi = _inference.forward_backward_scaled(
             self.startprob_, self.transmat_, log_frameprob, trans_weight
         )
         if not (np.isfinite(log_lik) and np.isfinite(post).all()):  # scaling failed: redo in log space
             log_lik, post, xi = _inference.forward_backward_log(
                 _log(self.startprob_), _log(self.transmat_), log_frameprob, trans_weight
+            )
+        if not (np.isfinite(log_lik) and np.isfinite(post).all() and np.isfinite(xi).all()):
+            raise ValueError(
+                f"X: demonstration {demo} has zero likelihood under the model: no state path of non-zero "
+                "probability explains it (check startprob_ and transmat_, which must be finite "
+                "probabilities)"
             )
         return log_lik, post, xi
 
@@ -158,14 +164,12 @@ class GaussianHMM(GaussianEmissionModel):
         active = [m for m, w in enumerate(weights) if w.any()]
         X = np.concatenate([seqs[m] for m in active])
         bounds = np.cumsum([0] + [len(seqs[m]) for m in active])
-        log_b = self._log_emission(X)
+        log_b = self._log_emission(X, active, bounds[:-1])
         resp = np.empty_like(log_b)
         objective = 0.0
         for m, start, stop in zip(active, bounds[:-1], bounds[1:], strict=True):
             w = weights[m]
-            log_lik, post, xi = self._forward_backward(log_b[start:stop], w[:-1] * w[1:])
-            if not np.isfinite(log_lik):
-                raise FloatingPointError(f"demonstration {m} has zero likelihood under the model")
+            log_lik, post, xi = self._forward_backward(log_b[start:stop], w[:-1] * w[1:], m)
             objective += w.mean() * log_lik
             stats["start"] += w[0] * post[0]
             stats["start_mass"] += w[0]
@@ -186,7 +190,12 @@ class GaussianHMM(GaussianEmissionModel):
     def score(self, X) -> float:
         """Total log-likelihood ``sum_m log p(X_m)`` of one or several demonstrations."""
         seqs = self._check_fitted_input(X)
-        return float(sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs))
+        return float(
+            sum(
+                self._forward_backward(self._log_emission(x, (m,)), np.ones(len(x) - 1), m)[0]
+                for m, x in enumerate(seqs)
+            )
+        )
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Smoothed state posteriors ``gamma_t(i) = P(z_t = i | x_1..x_T)`` of one demonstration, ``(T, K)``.
@@ -199,7 +208,16 @@ class GaussianHMM(GaussianEmissionModel):
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Viterbi state path ``(T,)`` of one ``(T, D)`` demonstration."""
         (x,) = self._check_fitted_input([X])
-        return _inference.viterbi(_log(self.startprob_), _log(self.transmat_), self._log_emission(x))[1]
+        return self._viterbi(self._log_emission(x))
+
+    def _viterbi(self, log_frameprob: np.ndarray, demo: int = 0) -> np.ndarray:
+        log_prob, path = _inference.viterbi(_log(self.startprob_), _log(self.transmat_), log_frameprob)
+        if not np.isfinite(log_prob):
+            raise ValueError(
+                f"X: demonstration {demo} has no state path of non-zero probability under the model "
+                "(check startprob_ and transmat_, which must be finite probabilities)"
+            )
+        return path
 
     def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""

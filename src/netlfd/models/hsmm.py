@@ -108,13 +108,12 @@ class HSMM(GaussianHMM):
         return trans
 
     def _fit_durations(self, seqs: list, weights: list) -> None:
-        log_start, log_trans = _log(self.startprob_), _log(self.transmat_)
         lengths = [[] for _ in range(self.n_states)]
         run_weights = [[] for _ in range(self.n_states)]
-        for x, w in zip(seqs, weights, strict=True):
+        for m, (x, w) in enumerate(zip(seqs, weights, strict=True)):
             if not w.any():  # its runs would count with weight zero
                 continue
-            path = _inference.viterbi(log_start, log_trans, self._log_emission(x))[1]
+            path = self._viterbi(self._log_emission(x, (m,)), m)
             for state, start, length in zip(*state_runs(path), strict=True):
                 lengths[state].append(length)
                 run_weights[state].append(w[start : start + length].mean())
@@ -158,11 +157,21 @@ class HSMM(GaussianHMM):
         log_survival = np.logaddexp.accumulate(log_pmf[:, ::-1], axis=1)[:, ::-1]
         return log_pmf, log_survival
 
-    def _forward(self, log_frameprob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _forward(self, log_frameprob: np.ndarray, demo: int = 0) -> tuple[np.ndarray, np.ndarray]:
         log_pmf, log_survival = self.duration_log_pmf()
-        return _inference.hsmm_forward(
+        log_end, log_occ = _inference.hsmm_forward(
             _log(self.startprob_), _log(self.transmat_), log_pmf, log_survival, log_frameprob
         )
+        # Every sample must be covered by some state with non-zero probability, else the activations
+        # would be 0/0.
+        dead = np.isnan(log_occ).any(axis=1) | ~(log_occ > -np.inf).any(axis=1)
+        if dead.any():
+            raise ValueError(
+                f"X: demonstration {demo}, sample {int(np.flatnonzero(dead)[0])}: no state can be active "
+                "with non-zero probability (check startprob_, transmat_ and the durations, which must be "
+                "finite; a horizon past an absorbing-free chain's durations ends here too)"
+            )
+        return log_end, log_occ
 
     def forward_variable(self, X: np.ndarray | None = None, n_steps: int | None = None) -> np.ndarray:
         """State activations ``h_t(i) = P(z_t = i | x_1..x_t)`` from the explicit-duration forward variable.
@@ -192,19 +201,27 @@ class HSMM(GaussianHMM):
     def score(self, X) -> float:
         """Total HSMM log-likelihood of one or several demonstrations (last segment may continue)."""
         seqs = self._check_fitted_input(X)
-        return float(sum(logsumexp(self._forward(self._log_emission(x))[1][-1]) for x in seqs))
+        return float(
+            sum(logsumexp(self._forward(self._log_emission(x, (m,)), m)[1][-1]) for m, x in enumerate(seqs))
+        )
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Most likely segmentation (explicit-duration Viterbi), ``(T,)`` states."""
         (x,) = self._check_fitted_input([X])
         log_pmf, log_survival = self.duration_log_pmf()
-        return _inference.hsmm_viterbi(
+        log_prob, path = _inference.hsmm_viterbi(
             _log(self.startprob_),
             _log(self.transmat_),
             log_pmf,
             log_survival,
             self._log_emission(x),
-        )[1]
+        )
+        if not np.isfinite(log_prob):
+            raise ValueError(
+                "X: demonstration 0 has no segmentation of non-zero probability under the model (check "
+                "startprob_, transmat_ and the durations, which must be finite probabilities)"
+            )
+        return path
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Filtered state activations ``P(z_t = i | x_1..x_t)`` of one demonstration, ``(T, K)``.

@@ -124,7 +124,7 @@ class GaussianEmissionModel(BaseEstimator):
 
     # -- emissions ----------------------------------------------------------------------------
     def _log_emission(self, X: np.ndarray, demos=(0,), bounds=None) -> np.ndarray:
-        """Checked log-densities ``(T, K)`` of one demonstration, or of stacked ones starting at ``bounds``."""
+        """Checked log-densities ``(T, K)`` of one demonstration (or stacked ones starting at ``bounds``)."""
         return check_scores(gaussian.log_density(X, self.means_, self.covariances_), demos, bounds)
 
     def log_emission(self, X: np.ndarray) -> np.ndarray:

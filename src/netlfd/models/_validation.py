@@ -181,3 +181,56 @@ def check_scores(
         f"{log_b[t, k]} (the sample is too far from the model for float64, or the model holds "
         "non-finite or degenerate parameters)"
     )
+
+
+def check_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """A finite float64 array of exactly ``shape``; ValueError naming ``name`` otherwise."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must hold numbers, got dtype {arr.dtype}")
+    arr = arr.astype(np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise ValueError(f"{name} has a non-finite value at index {tuple(np.argwhere(bad)[0].tolist())}")
+    return arr
+
+
+def check_probabilities(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """Non-negative entries summing to 1 along the last axis (each row of a transition matrix)."""
+    arr = check_array(name, value, shape)
+    if (arr < 0).any():
+        raise ValueError(
+            f"{name} has a negative probability at index {tuple(np.argwhere(arr < 0)[0].tolist())}"
+        )
+    sums = arr.sum(axis=-1)
+    off = np.flatnonzero(~np.isclose(sums, 1.0, rtol=0.0, atol=1e-8).ravel())
+    if off.size:
+        where = f" (row {off[0]})" if arr.ndim > 1 else ""
+        raise ValueError(f"{name} must sum to 1{where}, sums to {sums.ravel()[off[0]]}")
+    return arr
+
+
+def check_covariances(name: str, value, n_states: int, n_features: int) -> np.ndarray:
+    """Finite, symmetric, positive-definite ``(K, D, D)`` covariances."""
+    arr = check_array(name, value, (n_states, n_features, n_features))
+    scale = np.abs(arr).max(axis=(1, 2))
+    asym = np.abs(arr - arr.transpose(0, 2, 1)).max(axis=(1, 2)) > 1e-8 * np.maximum(scale, 1e-300)
+    if asym.any():
+        raise ValueError(f"{name}[{int(np.flatnonzero(asym)[0])}] is not symmetric")
+    for k in range(n_states):
+        try:
+            np.linalg.cholesky(arr[k])
+        except np.linalg.LinAlgError:
+            raise ValueError(f"{name}[{k}] is not positive definite") from None
+    return arr
+
+
+def check_int(name: str, value, low: int = 0, high: int | None = None) -> int:
+    """An integer (not a bool) in ``[low, high]``; ValueError naming ``name`` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < low or (high is not None and value > high):
+        raise ValueError(f"{name} must be in [{low}, {high if high is not None else 'inf'}], got {value}")
+    return int(value)

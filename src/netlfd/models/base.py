@@ -10,7 +10,16 @@ from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
 
 from netlfd.models import gaussian
-from netlfd.models._validation import as_sequences, as_weights, check_n_states, check_scores
+from netlfd.models._validation import (
+    as_sequences,
+    as_weights,
+    check_array,
+    check_covariances,
+    check_int,
+    check_n_states,
+    check_probabilities,
+    check_scores,
+)
 
 COVARIANCE_TYPES = ("full", "diag")
 INITS = ("kmeans", "kbins", "random")
@@ -116,6 +125,37 @@ class GaussianEmissionModel(BaseEstimator):
         check_n_states(self.n_states, int(sum(np.count_nonzero(w) for w in weights)))
         self.n_features_in_ = seqs[0].shape[1]
         return seqs, weights
+
+    # Learned attributes a fitted model has (all of them, and only them, are read from a model file).
+    _fitted_attributes: tuple[str, ...] = ("means_", "covariances_", "n_features_in_")
+
+    def _check_fitted_arrays(self) -> None:
+        """Validate the learned attributes, e.g. those of a loaded file.
+
+        Raises
+        ------
+        ValueError
+            Naming the attribute: missing, wrong shape, non-finite, not probabilities, covariances not
+            positive definite.
+        """
+        self._check_hyper_parameters()
+        for name in self._fitted_attributes:
+            if not hasattr(self, name):
+                raise ValueError(f"{name} is missing")
+        means = np.asarray(self.means_)
+        if means.ndim != 2 or means.shape[0] != self.n_states or means.shape[1] < 1:
+            raise ValueError(f"means_ has shape {means.shape}, expected (n_states={self.n_states}, D)")
+        k, d = means.shape
+        self.means_ = check_array("means_", means, (k, d))
+        self.covariances_ = check_covariances("covariances_", self.covariances_, k, d)
+        if check_int("n_features_in_", self.n_features_in_) != d:
+            raise ValueError(f"n_features_in_={self.n_features_in_} but means_ has {d} dimensions")
+
+    def _check_chain_arrays(self) -> None:
+        """Start and transition probabilities (shared by the Markov models)."""
+        k = self.n_states
+        self.startprob_ = check_probabilities("startprob_", self.startprob_, (k,))
+        self.transmat_ = check_probabilities("transmat_", self.transmat_, (k, k))
 
     def _check_fitted_input(self, X, min_length: int = 1) -> list[np.ndarray]:
         if not hasattr(self, "means_"):

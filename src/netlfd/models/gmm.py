@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
+from netlfd.models._validation import check_probabilities
 from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor, nearest
 
 
@@ -126,6 +127,12 @@ class GaussianMixture(GaussianEmissionModel):
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._sample_emissions(labels, rng), labels
+
+    _fitted_attributes = (*GaussianEmissionModel._fitted_attributes, "weights_")
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        self.weights_ = check_probabilities("weights_", self.weights_, (self.n_states,))
 
     @property
     def mixture_weights_(self) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netlfd.models import _inference
+from netlfd.models._validation import check_probabilities
 from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor
 
 TOPOLOGIES = ("full", "left-right")
@@ -229,6 +230,20 @@ class GaussianHMM(GaussianEmissionModel):
         for t in range(1, n_steps):
             states[t] = rng.choice(self.n_states, p=self.transmat_[states[t - 1]])
         return self._sample_emissions(states, rng), states
+
+    _fitted_attributes = (
+        *GaussianEmissionModel._fitted_attributes,
+        "startprob_",
+        "transmat_",
+        "state_occupancy_",
+    )
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        self._check_chain_arrays()
+        self.state_occupancy_ = check_probabilities(
+            "state_occupancy_", self.state_occupancy_, (self.n_states,)
+        )
 
     @property
     def mixture_weights_(self) -> np.ndarray:

@@ -7,7 +7,12 @@ from scipy.special import logsumexp
 from scipy.stats import norm
 
 from netlfd.models import _inference
+from netlfd.models._validation import check_array, check_int
 from netlfd.models.hmm import GaussianHMM, _log
+
+# Longest duration (samples) a model may consider: the duration tables take 8 MB per state at this size,
+# and the forward variable costs O(T K max_duration) time.
+MAX_DURATION = 1_000_000
 
 
 def state_runs(path: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -140,6 +145,24 @@ class HSMM(GaussianHMM):
             if self.max_duration is not None
             else np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max())
         )
+
+    _fitted_attributes = (
+        *GaussianHMM._fitted_attributes,
+        "duration_means_",
+        "duration_stds_",
+        "max_duration_",
+    )
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        k = self.n_states
+        for name in ("duration_means_", "duration_stds_"):
+            value = check_array(name, getattr(self, name), (k,))
+            if (value <= 0).any():
+                raise ValueError(f"{name} must be positive (samples), got {value}")
+            setattr(self, name, value)
+        # The duration tables and the forward variable hold (K, max_duration_) values per step.
+        self.max_duration_ = check_int("max_duration_", self.max_duration_, 1, MAX_DURATION)
 
     # -- duration model -----------------------------------------------------------------------
     def duration_log_pmf(self) -> tuple[np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 
-from netlfd.models._validation import as_sequences
+from netlfd.models._validation import as_sequences, check_int
 from netlfd.models.frames import Frame, check_frames, product_of_frames
 from netlfd.models.gmm import GaussianMixture
 from netlfd.models.hsmm import HSMM
@@ -106,6 +106,20 @@ class _TaskParameterized:
         model.means_, model.covariances_ = mean, cov
         model.n_features_in_ = mean.shape[1]
         return model
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        n_frames = check_int("n_frames_", self.n_frames_, 1)
+        frame_dim = check_int("frame_dim_", self.frame_dim_, 1)
+        if n_frames * frame_dim != self.means_.shape[1]:
+            raise ValueError(
+                f"n_frames_={n_frames} frames of frame_dim_={frame_dim} do not make the "
+                f"{self.means_.shape[1]} dimensions of means_"
+            )
+        frame_of = np.repeat(np.arange(n_frames), frame_dim)
+        cross = self.covariances_ * (frame_of[:, None] != frame_of[None, :])
+        if cross.any():
+            raise ValueError("covariances_ must be block diagonal over frames")
 
     def _check_is_fitted(self) -> None:
         if not hasattr(self, "means_"):
@@ -248,6 +262,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
         self.n_init = n_init
 
     _core_class = GaussianMixture
+    _fitted_attributes = (*GaussianMixture._fitted_attributes, "n_frames_", "frame_dim_")
 
     def score_samples(self, X: np.ndarray, frames) -> np.ndarray:
         """Log-likelihood of each sample of one demonstration, shape (T,)."""
@@ -338,6 +353,7 @@ class TPHSMM(_TaskParameterized, HSMM):
         self.n_init = n_init
 
     _core_class = HSMM
+    _fitted_attributes = (*HSMM._fitted_attributes, "n_frames_", "frame_dim_")
 
     def forward_variable(
         self, X: np.ndarray | None = None, frames=None, n_steps: int | None = None

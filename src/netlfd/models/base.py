@@ -25,11 +25,43 @@ COVARIANCE_TYPES = ("full", "diag")
 INITS = ("kmeans", "kbins", "random")
 # Squares of larger values (second moments, covariances) overflow float64 (max ~1.8e308).
 MAX_FIT_MAGNITUDE = 1e150
+# Smallest eigenvalue of a covariance in units of the data's variance (per dimension) that fit lets
+# through: the floor relative to the data that reg_covar, absolute, cannot be at every scale. Far below
+# anything the absolute reg_covar leaves at ordinary scales, so results there are unchanged.
+RELATIVE_COVARIANCE_FLOOR = 1e-10
 
 
 def nearest(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """Index of the nearest centre (Euclidean) of each row of ``X (T, D)``, for ``centres (K, D)``."""
     return ((X[:, None, :] - centres[None]) ** 2).sum(axis=2).argmin(axis=1)
+
+
+def _reseed_empty(Z: np.ndarray, w: np.ndarray, labels: np.ndarray, n_states: int) -> np.ndarray:
+    """Give each cluster without weighted samples the weighted sample farthest from its own centre.
+
+    Parameters
+    ----------
+    Z : (T, D) array of (standardised) samples
+    w : (T,) array of weights
+    labels : (T,) int array of cluster labels in ``0..n_states-1``
+
+    Returns
+    -------
+    (T,) int array, every cluster with positive weight (the caller ensures ``n_states`` distinct
+    weighted samples).
+    """
+    labels = labels.copy()
+    for k in range(n_states):
+        mass = np.bincount(labels, weights=w, minlength=n_states)
+        if mass[k] > 0:
+            continue
+        centres = np.array([Z[labels == j].mean(axis=0) if mass[j] > 0 else Z[0] for j in range(n_states)])
+        spread = np.where(w > 0, ((Z - centres[labels]) ** 2).sum(axis=1), -1.0)
+        # Never take the last weighted sample of a cluster: that would only move the hole.
+        counts = np.bincount(labels[w > 0], minlength=n_states)
+        spread[counts[labels] <= 1] = -1.0
+        labels[int(spread.argmax())] = k
+    return labels
 
 
 @dataclass
@@ -59,17 +91,33 @@ class Monitor:
 
 
 class EmissionStats:
-    """Weighted sufficient statistics of Gaussian emissions, centred on one reference point.
+    """Weighted sufficient statistics of Gaussian emissions, each state's centred on its previous mean.
 
-    Centring on the mean of the previous state means keeps the covariance update accurate when the data
-    lie far from the origin (it avoids subtracting two large second moments), while every statistic stays
-    one matrix product over the samples.
+    Centring state k's statistics on its own mean before the M-step keeps the covariance update accurate
+    however far the data lie from the origin or from the other states (a common centre would subtract two
+    large second moments: a negative variance at a scale of 1e5). Samples are streamed in blocks of
+    ``block`` rows, so memory stays ``O(block D)`` whatever T is (no ``(T, D^2)`` array).
+
+    Parameters
+    ----------
+    means : (K, D) array
+        Centring points, the state means of the previous iteration.
+    diag : bool
+        Keep only the diagonal second moments.
+
+    Attributes
+    ----------
+    centres : (K, D) array
+    mass : (K,) array, ``sum_t r_tk``
+    first : (K, D) array, ``sum_t r_tk (x_t - c_k)``
+    second : (K, D, D) or (K, D) array, ``sum_t r_tk (x_t - c_k)(x_t - c_k)^T`` (or its diagonal)
     """
+
+    block = 4096
 
     def __init__(self, means: np.ndarray, diag: bool) -> None:
         n_states, n_features = means.shape
-        self.centre = means.mean(axis=0)
-        self.centres = np.broadcast_to(self.centre, means.shape)
+        self.centres = np.array(means, dtype=np.float64)
         self.diag = diag
         self.mass = np.zeros(n_states)
         self.first = np.zeros((n_states, n_features))
@@ -79,15 +127,18 @@ class EmissionStats:
 
     def add(self, X: np.ndarray, resp: np.ndarray) -> None:
         """Add samples ``X (T, D)`` with weighted responsibilities ``resp (T, K)`` (``w_t * gamma_t``)."""
-        centred = X - self.centre
         self.mass += resp.sum(axis=0)
-        self.first += resp.T @ centred
-        if self.diag:
-            self.second += resp.T @ np.square(centred)
-        else:
-            n_samples, n_features = centred.shape
-            outer = (centred[:, :, None] * centred[:, None, :]).reshape(n_samples, -1)
-            self.second += (resp.T @ outer).reshape(-1, n_features, n_features)
+        active = np.flatnonzero(resp.any(axis=0))  # a state no sample reaches adds nothing
+        for start in range(0, len(X), self.block):
+            x, r = X[start : start + self.block], resp[start : start + self.block]
+            for k in active:
+                centred = x - self.centres[k]
+                weighted = centred * r[:, k, None]
+                self.first[k] += weighted.sum(axis=0)
+                if self.diag:
+                    self.second[k] += np.einsum("td,td->d", weighted, centred)
+                else:
+                    self.second[k] += weighted.T @ centred
 
 
 class GaussianEmissionModel(BaseEstimator):
@@ -124,6 +175,10 @@ class GaussianEmissionModel(BaseEstimator):
         weights = as_weights(sample_weight, [len(x) for x in seqs])
         check_n_states(self.n_states, int(sum(np.count_nonzero(w) for w in weights)))
         self.n_features_in_ = seqs[0].shape[1]
+        X, w = np.concatenate(seqs), np.concatenate(weights)
+        std = np.sqrt(np.average((X - np.average(X, axis=0, weights=w)) ** 2, axis=0, weights=w))
+        # A dimension constant in all the data has no scale of its own: borrow the others' (or 1).
+        self._data_scale = np.where(std > 0, std, std.max() if std.max() > 0 else 1.0)
         return seqs, weights
 
     # Learned attributes a fitted model has (all of them, and only them, are read from a model file).
@@ -188,8 +243,25 @@ class GaussianEmissionModel(BaseEstimator):
         return self.means_[states] + np.einsum("nij,nj->ni", chol[states], noise)
 
     def _regularised(self, covariances: np.ndarray) -> np.ndarray:
+        """Add ``reg_covar`` to the diagonals and keep every covariance positive definite.
+
+        Eigenvalues (in units of each dimension's data variance) below ``RELATIVE_COVARIANCE_FLOOR``, which
+        round-off or a too small ``reg_covar`` leave at large data scales, are raised to it; covariances
+        above the floor are returned exactly as ``reg_covar`` makes them.
+        """
         out = covariances + self.reg_covar * np.eye(covariances.shape[-1])
-        return 0.5 * (out + out.transpose(0, 2, 1))
+        out = 0.5 * (out + out.transpose(0, 2, 1))
+        scale = getattr(self, "_data_scale", None)
+        if scale is None:
+            return out
+        white = out / (scale[:, None] * scale[None, :])
+        low = np.linalg.eigvalsh(white)[:, 0] < RELATIVE_COVARIANCE_FLOOR
+        if low.any():
+            values, vectors = np.linalg.eigh(white[low])
+            values = np.maximum(values, RELATIVE_COVARIANCE_FLOOR)
+            fixed = np.einsum("kij,kj,klj->kil", vectors, values, vectors)
+            out[low] = 0.5 * (fixed + fixed.transpose(0, 2, 1)) * (scale[:, None] * scale[None, :])
+        return out
 
     def _init_emissions(self, seqs: list, weights: list, rng: np.random.Generator) -> None:
         """Initial means and covariances, for the letters of ``init_params`` only."""
@@ -267,10 +339,13 @@ class GaussianEmissionModel(BaseEstimator):
         if self.init == "random":
             picks = rng.choice(np.flatnonzero(keep), size=self.n_states, replace=False)
             return nearest(X, X[picks])
+        # Standardised coordinates: scikit-learn's distances expand |x|^2 - 2 x.c + |c|^2, which cancels
+        # catastrophically far from the origin (an offset of 1e9 left clusters empty).
+        Z = (X - np.average(X[keep], axis=0, weights=w[keep])) / self._data_scale
         kmeans = KMeans(n_clusters=self.n_states, n_init=4, random_state=int(rng.integers(2**31 - 1))).fit(
-            X[keep], sample_weight=w[keep]
+            Z[keep], sample_weight=w[keep]
         )
-        labels = kmeans.predict(X)
+        labels = _reseed_empty(Z, w, kmeans.predict(Z), self.n_states)
         # Number clusters by their mean phase in the demonstrations, so state 0 tends to come first:
         # the order a left-right model needs, harmless for the others.
         phase = np.concatenate([np.linspace(0.0, 1.0, len(x)) for x in seqs])[keep]

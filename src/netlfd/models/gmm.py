@@ -97,7 +97,7 @@ class GaussianMixture(GaussianEmissionModel):
 
     def _m_step(self, X: np.ndarray, w: np.ndarray, resp: np.ndarray) -> None:
         weighted = resp * w[:, None]
-        stats = EmissionStats(self.means_.copy(), self.covariance_type == "diag")
+        stats = EmissionStats(self.means_, self.covariance_type == "diag")
         stats.add(X, weighted)
         if "w" in self.params:
             self.weights_ = stats.mass / stats.mass.sum()

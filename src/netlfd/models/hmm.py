@@ -158,7 +158,7 @@ class GaussianHMM(GaussianEmissionModel):
             "start": np.zeros(k),
             "start_mass": 0.0,
             "trans": np.zeros((k, k)),
-            "emission": EmissionStats(self.means_.copy(), self.covariance_type == "diag"),
+            "emission": EmissionStats(self.means_, self.covariance_type == "diag"),
         }
         # Demonstrations with zero weight contribute nothing to Q_w: leave them out of the E-step. The
         # others go through the emission densities and the statistics as one stacked array each.

@@ -13,7 +13,42 @@ import numpy as np
 
 from netlfd.control.lqt import LQT
 
-__all__ = ["Reproduction", "reproduce"]
+__all__ = ["Reproduction", "reproduce", "state_sequence"]
+
+
+def state_sequence(activations: np.ndarray, revisit: bool = False) -> np.ndarray:
+    """Most likely state per step from activations, by default never returning to a state it has left.
+
+    A skill is a progression: with ``topology="full"`` the model's chain keeps transitions back to earlier
+    states, and past the demonstrations' length (when the last state's learned duration runs out) the
+    forward variable moves to one of them, so the reproduction would start the skill over. The guard
+    takes at each step the most active state among those not left yet; once every other state is
+    left the sequence stays in the current one.
+
+    Parameters
+    ----------
+    activations : (T, K) array
+        State activations (e.g. the forward variable without observations).
+    revisit : bool
+        Plain ``argmax`` per step, returns allowed (for cyclic skills).
+
+    Returns
+    -------
+    (T,) int array
+    """
+    h = np.asarray(activations, dtype=np.float64)
+    if revisit:
+        return h.argmax(axis=1)
+    states = np.empty(len(h), dtype=np.int64)
+    left = np.zeros(h.shape[1], dtype=bool)
+    current = int(h[0].argmax())
+    for t, row in enumerate(h):
+        best = int(np.where(left, -np.inf, row).argmax())
+        if best != current:
+            left[current] = True
+            current = best
+        states[t] = current
+    return states
 
 
 @dataclass(frozen=True)
@@ -49,6 +84,7 @@ def reproduce(
     dims=None,
     x0=None,
     method: str = "riccati",
+    revisit: bool = False,
 ) -> Reproduction:
     """Reproduce a skill from a fitted HSMM (or TP-HSMM for new ``frames``) with LQT.
 
@@ -71,15 +107,20 @@ def reproduce(
         Initial LQT state (positions or full state); default: the first target at rest.
     method : {"riccati", "batch"}
         LQT solver.
+    revisit : bool
+        Let the state sequence return to states it has left (see :func:`state_sequence`; the default
+        guard keeps a full-topology model from starting the skill over past the demonstrations' length).
 
     Returns
     -------
     Reproduction
     """
-    if n_steps < 2:
-        raise ValueError(f"n_steps must be at least 2, got {n_steps}")
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 2:
+        raise ValueError(f"n_steps must be an integer of at least 2, got {n_steps!r}")
+    if not hasattr(model, "means_"):
+        raise ValueError(f"{type(model).__name__} is not fitted yet: call fit first")
     h = model.forward_variable(n_steps=n_steps)
-    states = h.argmax(axis=1)
+    states = state_sequence(h, revisit)
     if frames is None:
         if hasattr(model, "to_global"):
             raise ValueError("a task-parameterized model needs the frames of the new situation")

@@ -3,11 +3,13 @@ sufficient statistics and the M-step of the emission parameters (NetLfD Eq. 6-7)
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
+from sklearn.exceptions import ConvergenceWarning
 
 from netlfd.models import gaussian
 from netlfd.models._validation import (
@@ -148,7 +150,8 @@ class GaussianEmissionModel(BaseEstimator):
     initialisation, log-emission densities and the weighted M-step of means and covariances.
     """
 
-    _emission_letters = "mc"
+    # Letters ``params``/``init_params`` may hold (the latent structure's and the emissions' "mc").
+    _param_letters = "mc"
 
     def _check_hyper_parameters(self) -> None:
         if self.covariance_type not in COVARIANCE_TYPES:
@@ -161,8 +164,33 @@ class GaussianEmissionModel(BaseEstimator):
             raise ValueError(f"reg_covar must be finite and non-negative, got {self.reg_covar}")
         if not isinstance(self.n_iter, (int, np.integer)) or self.n_iter < 0:
             raise ValueError(f"n_iter must be a non-negative integer, got {self.n_iter!r}")
-        if np.isnan(self.tol):
-            raise ValueError("tol must be a number (use -inf to run all n_iter iterations), got nan")
+        if not isinstance(self.tol, (int, float, np.number)) or np.isnan(self.tol):
+            raise ValueError(
+                f"tol must be a number (use -inf to run all n_iter iterations), got {self.tol!r}"
+            )
+        for name in ("params", "init_params"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or set(value) - set(self._param_letters):
+                raise ValueError(
+                    f"{name} must be a string of the letters {self._param_letters!r}, got {value!r}"
+                )
+
+    def _warn_if_not_converged(self) -> None:
+        """ConvergenceWarning when EM used all ``n_iter`` iterations without meeting ``tol``.
+
+        ``tol=-inf`` asks for exactly ``n_iter`` iterations, so it never warns.
+        """
+        monitor = self.monitor_
+        if self.n_iter > 0 and np.isfinite(self.tol) and not monitor.converged:
+            change = (
+                abs(monitor.history[-1] - monitor.history[-2]) if len(monitor.history) >= 2 else float("nan")
+            )
+            warnings.warn(
+                f"{type(self).__name__}: EM stopped at n_iter={self.n_iter} without converging (last change "
+                f"of the objective {change:.3g}, tol={self.tol}); increase n_iter or tol",
+                ConvergenceWarning,
+                stacklevel=3,
+            )
 
     # -- input --------------------------------------------------------------------------------
     @staticmethod

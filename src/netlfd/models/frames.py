@@ -170,7 +170,7 @@ def check_frames(frames, n_demos: int, dim: int, lengths: Sequence[int] | None =
         raise ValueError(f"frames has {len(frames)} entries for {n_demos} demonstrations")
     out = []
     for m, demo_frames in enumerate(frames):
-        if _is_frame(demo_frames) or len(demo_frames) == 0:
+        if _is_frame(demo_frames) or not hasattr(demo_frames, "__len__") or len(demo_frames) == 0:
             raise ValueError(f"demonstration {m}: frames must be a non-empty list of frames")
         if out and len(demo_frames) != len(out[0]):
             raise ValueError(

@@ -88,6 +88,7 @@ class GaussianMixture(GaussianEmissionModel):
             self._m_step(X_all, w_all, resp)
             if self.monitor_.converged:
                 break
+        self._warn_if_not_converged()
         return self
 
     def _responsibilities(self, X: np.ndarray, demos=(0,), bounds=None) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +129,7 @@ class GaussianMixture(GaussianEmissionModel):
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._sample_emissions(labels, rng), labels
 
+    _param_letters = "wmc"
     _fitted_attributes = (*GaussianEmissionModel._fitted_attributes, "weights_")
 
     def _check_fitted_arrays(self) -> None:

@@ -24,6 +24,9 @@ class GMR:
     """
 
     def __init__(self, model, in_dims, out_dims) -> None:
+        for name in ("means_", "covariances_"):
+            if not hasattr(model, name):
+                raise ValueError(f"GMR needs a fitted model: {type(model).__name__} has no {name}")
         self.model = model
         self.in_dims = np.atleast_1d(np.asarray(in_dims, dtype=np.int64))
         self.out_dims = np.atleast_1d(np.asarray(out_dims, dtype=np.int64))
@@ -39,6 +42,10 @@ class GMR:
         x_in = self._check_input(x_in)
         means = self.model.means_[:, self.in_dims]
         covs = self.model.covariances_[:, self.in_dims][:, :, self.in_dims]
+        if not hasattr(self.model, "mixture_weights_"):
+            raise ValueError(
+                f"{type(self.model).__name__} has no mixture_weights_: pass activations to predict"
+            )
         log_w = np.log(np.maximum(self.model.mixture_weights_, 1e-300))
         return gaussian.log_normalize(gaussian.log_density(x_in, means, covs) + log_w, axis=1)
 

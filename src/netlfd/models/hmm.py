@@ -94,8 +94,6 @@ class GaussianHMM(GaussianEmissionModel):
         sample_weight : None, one scalar per demonstration, or one (T_m,) array per demonstration
         """
         self._check_hyper_parameters()
-        if self.topology not in TOPOLOGIES:
-            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
         seqs, weights = self._prepare(X, sample_weight, min_length=2)
         self._em(seqs, weights)
         return self
@@ -111,6 +109,7 @@ class GaussianHMM(GaussianEmissionModel):
             self._m_step(stats)
             if self.monitor_.converged:
                 break
+        self._warn_if_not_converged()
         self.state_occupancy_ = self._e_step(seqs, weights)[1]["emission"].mass
         self.state_occupancy_ = self.state_occupancy_ / self.state_occupancy_.sum()
 
@@ -230,6 +229,13 @@ class GaussianHMM(GaussianEmissionModel):
         for t in range(1, n_steps):
             states[t] = rng.choice(self.n_states, p=self.transmat_[states[t - 1]])
         return self._sample_emissions(states, rng), states
+
+    _param_letters = "stmc"
+
+    def _check_hyper_parameters(self) -> None:
+        super()._check_hyper_parameters()
+        if self.topology not in TOPOLOGIES:
+            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
 
     _fitted_attributes = (
         *GaussianEmissionModel._fitted_attributes,

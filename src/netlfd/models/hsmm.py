@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.special import logsumexp
 from scipy.stats import norm
@@ -87,8 +89,8 @@ class HSMM(GaussianHMM):
         super()._check_hyper_parameters()
         if not (np.isfinite(self.min_duration_std) and self.min_duration_std > 0):
             raise ValueError(f"min_duration_std must be positive (samples), got {self.min_duration_std}")
-        if self.max_duration is not None and int(self.max_duration) < 1:
-            raise ValueError(f"max_duration must be at least 1 sample or None, got {self.max_duration}")
+        if self.max_duration is not None:
+            check_int("max_duration", self.max_duration, 1, MAX_DURATION)
 
     def _em(self, seqs: list, weights: list) -> None:
         if "t" not in self.init_params and hasattr(self, "transmat_"):
@@ -140,11 +142,26 @@ class HSMM(GaussianHMM):
         absorbing = rows <= 1e-12
         trans[absorbing] = np.eye(self.n_states)[absorbing]
         self.transmat_ = trans / trans.sum(axis=1, keepdims=True)
-        self.max_duration_ = int(
-            self.max_duration
-            if self.max_duration is not None
-            else np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max())
-        )
+        learned = int(np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max()))
+        if learned > MAX_DURATION and self.max_duration is None:
+            raise ValueError(
+                f"the learned durations need max_duration={learned} samples, more than the {MAX_DURATION} "
+                "supported: resample the demonstrations or use fewer states"
+            )
+        self.max_duration_ = int(self.max_duration if self.max_duration is not None else learned)
+        # Beyond mu + 2 sigma a state's duration is cut off for more than 2 % of its segments: the
+        # forward variable and Viterbi then switch states earlier than the demonstrations did.
+        cut = np.flatnonzero(self.duration_means_ + 2.0 * self.duration_stds_ > self.max_duration_)
+        if cut.size:
+            k = int(cut[0])
+            warnings.warn(
+                f"max_duration={self.max_duration_} truncates the learned durations of states "
+                f"{cut.tolist()} (state {k}: mean {self.duration_means_[k]:.1f}, std "
+                f"{self.duration_stds_[k]:.1f} samples), forcing early state switches; use "
+                "max_duration=None to derive it from the durations",
+                UserWarning,
+                stacklevel=4,
+            )
 
     _fitted_attributes = (
         *GaussianHMM._fitted_attributes,

@@ -80,6 +80,10 @@ class _TaskParameterized:
         precisions : ndarray, same shape as covariances (only with ``return_precision``)
         """
         self._check_is_fitted()
+        if frames is None or isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
+            raise ValueError(
+                f"to_global needs the {self.n_frames_} frames of the new situation, got {frames!r}"
+            )
         (checked,) = check_frames([frames], 1, self.frame_dim_)
         if len(checked) != self.n_frames_:
             raise ValueError(f"got {len(checked)} frames, the model has {self.n_frames_}")
@@ -126,7 +130,7 @@ class _TaskParameterized:
             raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")
 
     # -- fitting ------------------------------------------------------------------------------
-    def fit(self, X, frames, sample_weight=None):
+    def fit(self, X, frames=None, sample_weight=None):
         """Fit to demonstrations seen from their task frames.
 
         Parameters
@@ -142,6 +146,8 @@ class _TaskParameterized:
         -------
         self
         """
+        if frames is None:
+            raise ValueError(f"{type(self).__name__}.fit needs the frames of each demonstration")
         if not isinstance(self.n_init, (int, np.integer)) or self.n_init < 1:
             raise ValueError(f"n_init must be a positive integer, got {self.n_init!r}")
         stacked = self._stack(X, frames, fitted=False)

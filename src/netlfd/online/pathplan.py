@@ -118,6 +118,22 @@ class PathPlanner:
             raise ValueError(f"method must be 'greedy' or 'exact', got {method!r}")
         if fill not in ("always", "dead_end"):
             raise ValueError(f"fill must be 'always' or 'dead_end', got {fill!r}")
+        if not (isinstance(threshold, (int, float, np.number)) and 0.0 <= threshold < 1.0):
+            raise ValueError(f"threshold must be a transition probability in [0, 1), got {threshold!r}")
+        for name, value, low in (
+            ("n_demos", n_demos, 1),
+            ("m_offset", m_offset, 0),
+            ("max_expansions", max_expansions, 1),
+            ("n_candidates", n_candidates, 1),
+            ("n_history", n_history, 0),
+        ):
+            if value is None and name in ("n_candidates", "n_history"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{name} must be an integer of at least {low}, got {value!r}")
+        for name in ("transmat_", "means_", "covariances_"):
+            if not hasattr(model, name):
+                raise ValueError(f"model has no {name}: fit it first")
         self.fill = fill
         self._fill_code = 0 if fill == "always" else 1
         transmat = np.ascontiguousarray(model.transmat_, dtype=np.float64)
@@ -130,7 +146,15 @@ class PathPlanner:
             raise ValueError(
                 f"means_ {means.shape} and covariances_ {covs.shape} do not match {n_states} states"
             )
-        finals = np.asarray(final_states, dtype=np.intp)
+        for name, arr in (("transmat_", transmat), ("means_", means), ("covariances_", covs)):
+            if not np.isfinite(arr).all():
+                raise ValueError(f"model {name} has non-finite values")
+        if (transmat < 0).any():
+            raise ValueError("model transmat_ must hold non-negative transition probabilities")
+        raw = np.asarray(final_states)
+        if raw.dtype.kind not in "iu" and not (raw.dtype.kind == "f" and np.all(raw == np.round(raw))):
+            raise ValueError(f"final_states must be state indices (integers), got {final_states!r}")
+        finals = raw.astype(np.intp).ravel()
         if finals.size == 0 or finals.min() < 0 or finals.max() >= n_states:
             raise ValueError(f"final_states must be non-empty indices below {n_states}, got {finals}")
         self.method = method
@@ -222,6 +246,12 @@ class PathPlanner:
         the other final states are searched as from any state (the executor's way out when the
         robot is stuck in a final state's region without reaching its pose).
         """
+        if (
+            isinstance(current, bool)
+            or not isinstance(current, (int, np.integer))
+            or not (0 <= current < self.n_states)
+        ):
+            raise ValueError(f"current must be a state index in [0, {self.n_states}), got {current!r}")
         if self.is_final[current] and not leave_final:
             return PlanDecision(current=current, next=current, score=0.0, length=0)
         excluded = np.zeros(self.n_states, dtype=np.bool_)
@@ -248,7 +278,7 @@ class PathPlanner:
 
     def decide(self, current: int, leave_final: bool = False) -> int:
         """One decision from a known current state: plan, then record s_c and s_n in the history."""
-        decision = self.plan(int(current), leave_final)
+        decision = self.plan(current, leave_final)
         self._push(decision.current)
         self._push(decision.next)
         self.last_decision_ = decision

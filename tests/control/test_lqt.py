@@ -126,3 +126,15 @@ def test_bad_input_is_rejected():
         LQT(dt=0.01, n_dims=2, control_cost=0.0)
     with pytest.raises(ValueError, match="dt"):
         LQT(dt=-1.0, n_dims=2)
+
+
+def test_batch_refuses_sizes_above_its_memory_budget():
+    from netlfd.control.lqt import BATCH_MEMORY_BUDGET, batch_memory
+
+    lqt = LQT(dt=0.01, n_dims=3)
+    T = 5000  # the dense arrays would take about 8 GiB
+    assert batch_memory(T, 6, 3) > BATCH_MEMORY_BUDGET
+    means = np.zeros((T, 3))
+    with pytest.raises(ValueError, match=r"T=5000 steps needs about 8\.38 GiB.*use method='riccati'"):
+        lqt.solve(means, np.eye(3), method="batch")
+    assert lqt.solve(means, np.eye(3), method="riccati").shape == (T, 6)

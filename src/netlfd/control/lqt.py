@@ -19,7 +19,17 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["LQT", "LQTTracker", "integrator_chain"]
+__all__ = ["BATCH_MEMORY_BUDGET", "LQT", "LQTTracker", "batch_memory", "integrator_chain"]
+
+# Largest working memory (bytes) the dense batch solver may ask for; the Riccati solver needs O(T d^2).
+BATCH_MEMORY_BUDGET = 512 * 2**20
+
+
+def batch_memory(n_steps: int, state_dim: int, n_controls: int) -> int:
+    """Bytes of the dense arrays of the batch solver: ``Su`` and ``Q Su`` (T d x (T-1) n each) and the
+    Hessian ((T-1) n squared), float64."""
+    rows, cols = n_steps * state_dim, (n_steps - 1) * n_controls
+    return 8 * (2 * rows * cols + cols * cols)
 
 
 def integrator_chain(dt: float, n_dims: int, order: int = 2) -> tuple[np.ndarray, np.ndarray]:
@@ -222,7 +232,8 @@ class LQT:
             position at rest.
         method : {"riccati", "batch"}
             ``"riccati"``: O(T) backward recursion, also stores ``gains_`` and ``feedforward_``;
-            ``"batch"``: condensed least squares over all controls (dense, for checking).
+            ``"batch"``: condensed least squares over all controls (dense, for checking; refused when
+            its arrays would exceed ``BATCH_MEMORY_BUDGET``, 512 MiB: about T = 1200 for n_dims = 3).
 
         Returns
         -------
@@ -250,6 +261,13 @@ class LQT:
         A, B = self.A_, self.B_
         T, d = mu.shape
         n = B.shape[1]
+        need = batch_memory(T, d, n)
+        if need > BATCH_MEMORY_BUDGET:
+            raise ValueError(
+                f"method='batch' for T={T} steps needs about {need / 2**30:.2f} GiB, above the budget of "
+                f"{BATCH_MEMORY_BUDGET / 2**30:.2f} GiB (BATCH_MEMORY_BUDGET); use method='riccati', "
+                "which gives the same optimum in O(T) memory"
+            )
         powers = np.empty((T, d, d))
         powers[0] = np.eye(d)
         for t in range(1, T):

@@ -7,16 +7,25 @@ runs the units that are not yet on disk, over local processes with joblib (defau
 cluster (``scheduler`` address), and appends each finished unit at once to ``<out>/units.jsonl``
 (one JSON line, flushed and fsynced), so that a run killed at any moment resumes and loses only the
 units in flight. The study's configuration is stored in ``<out>/config.json`` with its hash; a
-different configuration in the same folder is refused with :class:`ConfigMismatchError`.
+different configuration in the same folder is refused with :class:`ConfigMismatchError` (list order
+does not count, and keys declared ``extensible`` may grow: more participants, poses, seeds, methods).
+
+One run per folder: ``<out>/.lock`` names the process that runs there; a second run is refused with
+:class:`FolderLockedError`, and a lock left by a killed run is taken over. Local worker processes exit
+within a second when the runner process dies (even by SIGKILL), so no unit goes on in the background.
+Arguments and configuration are checked before the folder is created.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import os
+import socket
+import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +34,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 __all__ = [
     "ConfigMismatchError",
+    "FolderLockedError",
+    "acquire_lock",
+    "release_lock",
     "config_hash",
     "unit_key",
     "prepare_folder",
@@ -34,10 +46,15 @@ __all__ = [
 
 UNITS_FILE = "units.jsonl"
 CONFIG_FILE = "config.json"
+LOCK_FILE = ".lock"
 
 
 class ConfigMismatchError(ValueError):
     """The results folder holds a run made with a different configuration."""
+
+
+class FolderLockedError(ValueError):
+    """Another live run uses the results folder."""
 
 
 def _json_default(obj: Any) -> Any:
@@ -64,43 +81,252 @@ def unit_key(unit: Mapping[str, Any]) -> str:
     return _canonical(dict(unit))
 
 
-def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
-    keys = sorted(set(old) | set(new))
+def _as_bag(value: Any) -> list[str] | None:
+    """A list as the sorted canonical JSON of its items (order ignored), None for anything else."""
+    return sorted(_canonical(v) for v in value) if isinstance(value, list) else None
+
+
+def _compare(old: Any, new: Any, extensible: bool) -> str:
+    """How ``new`` relates to ``old``: "same", "grows", "shrinks" or "differs".
+
+    Lists compare as multisets (the order of e.g. ``--methods`` does not matter); for an extensible key
+    a superset (more methods, seeds, experiments) or a larger integer count (more participants or poses)
+    extends the study and a subset or smaller count reads part of it.
+    """
+    if _canonical(old) == _canonical(new):
+        return "same"
+    bags = _as_bag(old), _as_bag(new)
+    if bags[0] is not None and bags[1] is not None:
+        if bags[0] == bags[1]:
+            return "same"
+        if extensible:
+            old_set, new_set = set(bags[0]), set(bags[1])
+            if old_set <= new_set:
+                return "grows"
+            if new_set <= old_set:
+                return "shrinks"
+        return "differs"
+    ints = all(isinstance(v, int) and not isinstance(v, bool) for v in (old, new))
+    if extensible and ints:
+        return "grows" if new > old else "shrinks"
+    return "differs"
+
+
+def _merge(old: Mapping[str, Any], new: Mapping[str, Any], extensible: Collection[str]) -> tuple[dict, list]:
+    """The union of two compatible configurations, and the differences that make them incompatible."""
     missing = "<absent>"
-    return [
-        f"{k}: {old.get(k, missing)!r} -> {new.get(k, missing)!r}"
-        for k in keys
-        if _canonical(old.get(k, missing)) != _canonical(new.get(k, missing))
-    ]
+    merged, conflicts = {}, []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key, missing), new.get(key, missing)
+        relation = (
+            _compare(a, b, key in extensible) if missing not in (a, b) else ("same" if a == b else "differs")
+        )
+        if relation == "differs":
+            conflicts.append(f"{key}: {a!r} -> {b!r}")
+        elif relation == "grows":
+            merged[key] = b if not isinstance(b, list) else a + [v for v in b if v not in a]
+        else:
+            merged[key] = a
+    return merged, conflicts
 
 
-def prepare_folder(out: Path, config: Mapping[str, Any]) -> Path:
-    """Create ``out`` and store ``config``, or check that the stored configuration is the same.
+def _check_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The configuration as plain JSON (a mapping of JSON-able values), or a ValueError saying what is not."""
+    if not isinstance(config, Mapping):
+        raise ValueError(f"config must be a mapping, got {type(config).__name__}")
+    try:
+        return json.loads(_canonical(dict(config)))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"config must hold JSON-able values only: {err}") from err
+
+
+def prepare_folder(out: Path, config: Mapping[str, Any], extensible: Collection[str] = ()) -> Path:
+    """Lock ``out`` for this process, create it and store ``config``, or check the stored configuration.
+
+    Everything is checked before anything is written: ``config`` must be JSON-able and ``out`` must not
+    be a file. The lock (:data:`LOCK_FILE`) is held until :func:`run_units` ends or the process exits.
+
+    Parameters
+    ----------
+    out : Path
+        Results folder.
+    config : mapping
+        Everything that determines the results.
+    extensible : collection of str
+        Keys of ``config`` whose growth extends the study instead of changing it: a list that gains
+        items (more methods, experiments, seeds) or an integer count that grows (more participants or
+        poses). A smaller value is accepted too (it reads part of the results). Lists are compared
+        without regard to order in any case. The stored configuration becomes the union.
 
     Raises
     ------
     ConfigMismatchError
-        When ``out`` already holds a run with another configuration.
+        When ``out`` already holds a run with an incompatible configuration.
+    FolderLockedError
+        When another live process runs a study in ``out``.
+    ValueError
+        For a configuration that is not JSON-able, or an ``out`` that is not a folder.
     """
     out = Path(out)
+    plain = _check_config(config)
+    unknown = sorted(set(extensible) - set(plain))
+    if unknown:
+        raise ValueError(f"extensible names keys {unknown} that the config does not have")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"results folder {out} is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
+    acquire_lock(out)
+    try:
+        _store_config(out, plain, extensible)
+    except BaseException:
+        release_lock(out)
+        raise
+    return out
+
+
+def _store_config(out: Path, plain: dict[str, Any], extensible: Collection[str]) -> None:
     path = out / CONFIG_FILE
-    digest = config_hash(config)
     if path.exists():
-        stored = json.loads(path.read_text())
-        if stored.get("hash") != digest:
-            diff = "; ".join(_differences(stored.get("config", {}), json.loads(_canonical(config))))
+        try:
+            stored = json.loads(path.read_text())
+            old = stored["config"]
+        except (json.JSONDecodeError, KeyError, TypeError) as err:
+            raise ValueError(f"{path} is damaged ({err}); delete {out} to start over") from err
+        if stored.get("hash") == config_hash(plain):
+            return
+        merged, conflicts = _merge(old, plain, set(extensible))
+        if conflicts:
             raise ConfigMismatchError(
                 f"results folder {out} holds a run made with a different configuration "
-                f"({diff or 'hash differs'}). Use another output folder, or delete {out} to start over."
+                f"({'; '.join(conflicts)}). Use another output folder, or delete {out} to start over."
             )
-        return out
+        if merged == old:
+            return
+        plain = merged
+    _write_config(path, plain)
+
+
+def _write_config(path: Path, config: dict[str, Any]) -> None:
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(
-        json.dumps({"hash": digest, "config": config}, indent=2, sort_keys=True, default=_json_default)
+        json.dumps(
+            {"hash": config_hash(config), "config": config}, indent=2, sort_keys=True, default=_json_default
+        )
     )
     os.replace(tmp, path)
-    return out
+
+
+# -- one run per folder -----------------------------------------------------------------------------
+def _proc_stat(pid: int) -> list[str] | None:
+    """Fields of ``/proc/<pid>/stat`` after the command name (Linux), None when unavailable."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
+def _start_time(pid: int) -> str | None:
+    """Start time of a process (clock ticks since boot), to tell a live run from a reused pid."""
+    fields = _proc_stat(pid)
+    return fields[19] if fields else None
+
+
+def _alive(owner: Mapping[str, Any]) -> bool:
+    """Whether the process that wrote a lock still runs (one on another host is assumed to)."""
+    if owner.get("host") != socket.gethostname():
+        return True
+    pid = owner.get("pid")
+    if not isinstance(pid, int) or pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    fields = _proc_stat(pid)
+    if fields is None:
+        return True  # no /proc: the signal check is all there is
+    if owner.get("started") is not None and fields[19] != owner["started"]:
+        return False  # the pid now belongs to another process
+    return fields[0] != "Z"  # killed, not yet reaped by its parent
+
+
+_held: dict[Path, int] = {}
+
+
+def acquire_lock(out: Path) -> None:
+    """Take the lock of a results folder for this process (re-entrant).
+
+    A lock left by a killed run (its process is gone, or its pid now belongs to another process) is
+    taken over.
+
+    Raises
+    ------
+    FolderLockedError
+        When a live process holds the lock.
+    """
+    path = (Path(out) / LOCK_FILE).resolve()
+    if path in _held:
+        _held[path] += 1
+        return
+    me = {"pid": os.getpid(), "host": socket.gethostname(), "started": _start_time(os.getpid())}
+    for _ in range(3):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                owner = json.loads(path.read_text())
+            except (OSError, json.JSONDecodeError):
+                owner = {}  # being written, or cut by a kill: read again below
+                time.sleep(0.05)
+                try:
+                    owner = json.loads(path.read_text())
+                except (OSError, json.JSONDecodeError):
+                    owner = {}
+            if owner and _alive(owner):
+                raise FolderLockedError(
+                    f"results folder {out} is in use by another run (pid {owner.get('pid')} on "
+                    f"{owner.get('host')}); wait for it to end or use another folder (if that run is "
+                    f"dead, delete {path})"
+                ) from None
+            # Stale: remove it and retry the exclusive create, so two runs taking over cannot both win.
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                pass
+            continue
+        with os.fdopen(fd, "w") as fh:
+            json.dump(me, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _held[path] = 1
+        return
+    raise FolderLockedError(f"could not take the lock {path}: other runs keep taking it")
+
+
+def release_lock(out: Path) -> None:
+    """Give back one hold of the lock of ``out``; the file is removed with the last one."""
+    path = (Path(out) / LOCK_FILE).resolve()
+    if path not in _held:
+        return
+    _held[path] -= 1
+    if _held[path] == 0:
+        del _held[path]
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            pass
+
+
+@atexit.register
+def _release_all() -> None:
+    for path in list(_held):
+        _held.pop(path, None)
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            pass
 
 
 def load_records(out: Path) -> dict[str, dict[str, Any]]:
@@ -131,10 +357,41 @@ def load_records(out: Path) -> dict[str, dict[str, Any]]:
     return records
 
 
-def _call(fn: Callable[[dict], Mapping[str, Any]], unit: dict) -> dict[str, Any]:
+def _call(fn: Callable[[dict], Mapping[str, Any]], unit: dict, runner: int | None = None) -> dict[str, Any]:
+    if runner is not None:
+        _watch_runner(runner)
     start = time.perf_counter()
     result = fn(unit)
     return {"unit": unit, "result": dict(result), "elapsed_s": time.perf_counter() - start}
+
+
+_WATCH_PERIOD_S = 0.5
+_watched: set[int] = set()
+
+
+def _watch_runner(runner: int) -> None:
+    """In a local worker process: exit at once when the runner process ``runner`` is gone.
+
+    joblib's workers outlive a runner killed with SIGKILL and would go on with the queued units (and
+    write into the results folder a rerun uses) for minutes; a daemon thread per worker ends them within
+    ``_WATCH_PERIOD_S``. Nothing happens in the runner process itself (workers=1).
+    """
+    if runner == os.getpid() or runner in _watched:
+        return
+    _watched.add(runner)
+    child = os.getppid() == runner
+
+    def watch() -> None:
+        while True:
+            time.sleep(_WATCH_PERIOD_S)
+            if child:
+                gone = os.getppid() != runner  # re-parented: the runner died
+            else:
+                gone = not _alive({"pid": runner, "host": socket.gethostname()})
+            if gone:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="netlfd-runner-watch", daemon=True).start()
 
 
 def _local(fn, units: list[dict], workers: int) -> Iterator[dict[str, Any]]:
@@ -145,7 +402,8 @@ def _local(fn, units: list[dict], workers: int) -> Iterator[dict[str, Any]]:
     from joblib import Parallel, delayed
 
     parallel = Parallel(n_jobs=workers, return_as="generator_unordered")
-    yield from parallel(delayed(_call)(fn, unit) for unit in units)
+    runner = os.getpid()
+    yield from parallel(delayed(_call)(fn, unit, runner) for unit in units)
 
 
 def _dask(fn, units: list[dict], scheduler: str) -> Iterator[dict[str, Any]]:
@@ -167,6 +425,7 @@ def run_units(
     scheduler: str | None = None,
     description: str = "units",
     progress: bool = True,
+    extensible: Collection[str] = (),
 ) -> list[dict[str, Any]]:
     """Run the units not yet on disk and return the records of all units, in the order of ``units``.
 
@@ -189,23 +448,36 @@ def run_units(
         Label of the progress bar.
     progress : bool
         Show a rich progress bar.
+    extensible : collection of str
+        Keys of ``config`` that may grow between runs into the same folder (see :func:`prepare_folder`).
 
     Returns
     -------
     list of dict
         One record per unit: ``{"unit": ..., "result": ..., "elapsed_s": ...}``.
     """
-    out = prepare_folder(Path(out), config)
-    units = [json.loads(_canonical(dict(u))) for u in units]
+    # Every argument is checked before the folder is created or anything is written.
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
+    try:
+        units = [json.loads(_canonical(dict(u))) for u in units]
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"work units must be JSON-able mappings: {err}") from err
     keys = [unit_key(u) for u in units]
     if len(set(keys)) != len(keys):
         dup = next(k for k in keys if keys.count(k) > 1)
         raise ValueError(f"work units must be unique; {dup} appears more than once")
+    out = prepare_folder(Path(out), config, extensible)
+    try:
+        return _run(fn, units, keys, out, n_workers, scheduler, description, progress)
+    finally:
+        release_lock(out)
+
+
+def _run(fn, units, keys, out: Path, n_workers: int, scheduler, description: str, progress: bool) -> list:
     done = load_records(out)
     todo = [u for u, k in zip(units, keys, strict=True) if k not in done]
-    n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n_workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
     if todo:
         stream = _dask(fn, todo, scheduler) if scheduler else _local(fn, todo, n_workers)
         columns = (

@@ -115,3 +115,22 @@ def test_unexcited_state_and_bad_input_raise():
         estimate_state_stiffness([bad], [x], [x], None, [np.zeros(50, dtype=int)], np.zeros((1, 2)), 1.0)
     with pytest.raises(ValueError, match="positive definite"):
         virtual_attractor(x, x, x, None, np.diag([1.0, 0.0]), 1.0)
+
+
+def test_state_stiffness_uses_the_sample_weights():
+    rng = np.random.default_rng(5)
+    damping, mass = np.diag([20.0, 30.0]), np.eye(2)
+    y = np.array([[0.1, 0.0], [-0.05, 0.2]])
+    stiff = [np.stack([_spd(rng, 100, 300)] * 2), np.stack([_spd(rng, 600, 900)] * 2)]
+    runs = [_simulate(rng, y, k, damping, mass, 300) for k in stiff]
+    x, v, a, f, z = (list(c) for c in zip(*runs, strict=True))
+    only_first = estimate_state_stiffness(
+        x[:1], v[:1], a[:1], f[:1], z[:1], y, damping, mass, bounds=(1, 5000)
+    )
+    weighted = estimate_state_stiffness(
+        x, v, a, f, z, y, damping, mass, sample_weight=[1.0, 0.0], bounds=(1, 5000)
+    )
+    np.testing.assert_allclose(weighted, only_first, rtol=1e-10)
+    np.testing.assert_allclose(weighted, stiff[0], rtol=1e-6, atol=1e-6)
+    both = estimate_state_stiffness(x, v, a, f, z, y, damping, mass, bounds=(1, 5000))
+    assert not np.allclose(both, only_first, rtol=1e-3)

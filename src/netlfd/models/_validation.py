@@ -44,13 +44,18 @@ def as_sequences(
         seqs = [X]
     elif isinstance(X, np.ndarray) and X.ndim == 1:
         raise ValueError(f"{name} must be a (T, D) array or a list of them, got a 1-D array")
+    elif isinstance(X, (str, bytes)) or not hasattr(X, "__iter__"):
+        raise ValueError(f"{name} must be a (T, D) array or a list of them, got {type(X).__name__}")
     else:
         seqs = list(X)
     if not seqs:
         raise ValueError(f"{name} holds no demonstration")
     out = []
     for m, x in enumerate(seqs):
-        x = np.asarray(x, dtype=np.float64)
+        try:
+            x = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{name}: demonstration {m} is not an array of numbers ({err})") from None
         if x.ndim != 2:
             raise ValueError(f"{name}: demonstration {m} must be 2-D (T, D), got shape {x.shape}")
         if x.shape[0] < min_length:

@@ -215,12 +215,19 @@ def saved(tmp_path_factory):
     rng = np.random.default_rng(0)
     demos = [np.cumsum(rng.normal(size=(30, 2)), axis=0) for _ in range(3)]
     folder = tmp_path_factory.mktemp("fuzz")
-    out = {}
+    out = _Files()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, make in MODELS.items():
             out[name] = save(make(2).fit(demos), folder / f"{name}.npz").read_bytes()
     return out, demos
+
+
+class _Files(dict):
+    """Model files by name; a short repr keeps hypothesis' failure reports readable."""
+
+    def __repr__(self) -> str:
+        return f"<{len(self)} model files>"
 
 
 @FAST

@@ -147,3 +147,14 @@ def test_missing_file_and_pickle_still_refused(tmp_path):
     np.savez(evil, __header__=np.array([{"x": 1}], dtype=object), means_=np.array([object()], dtype=object))
     with pytest.raises(ValueError, match="not a netlfd model file"):
         load(evil)
+
+
+def test_damaged_zip_version_field(hsmm_file, tmp_path):
+    # Found by the fuzz suite: zipfile raises NotImplementedError for an unknown "version needed".
+    raw = bytearray(hsmm_file.read_bytes())
+    entry = raw.find(b"PK\x01\x02", raw.find(b"means_.npy"))
+    raw[entry + 6] = 109  # version 10.9
+    bad = tmp_path / "version.npz"
+    bad.write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="version.npz is not a netlfd model file"):
+        load(bad)

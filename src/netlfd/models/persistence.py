@@ -21,9 +21,21 @@ from netlfd.models.base import Monitor
 FORMAT = "netlfd-model"
 FORMAT_VERSION = 1
 _REGISTRY: dict[str, type] = {}
-# np.load raises these for truncated, empty or corrupted archives (BadZipFile for a bad CRC, EOFError or
-# zlib.error for a cut member, OSError/ValueError for a member that is not an array).
-_READ_ERRORS = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error)
+# np.load raises these for truncated, empty or corrupted archives: BadZipFile for a bad CRC, EOFError or
+# zlib.error for a cut member, OSError/ValueError for a member that is not an array, NotImplementedError
+# and RuntimeError from zipfile for a damaged version or flag field, MemoryError when a damaged array
+# header announces an absurd shape (nothing is allocated).
+_READ_ERRORS = (
+    OSError,
+    ValueError,
+    EOFError,
+    KeyError,
+    zipfile.BadZipFile,
+    zlib.error,
+    NotImplementedError,
+    RuntimeError,
+    MemoryError,
+)
 
 
 def register(cls: type) -> type:

@@ -24,7 +24,10 @@ class GaussianMixture(GaussianEmissionModel):
     covariance_type : {"full", "diag"}
         ``covariances_`` is always stored as ``(K, D, D)``; "diag" keeps it diagonal.
     reg_covar : float
-        Added to the covariance diagonals after every M-step (units of the data squared).
+        Added to the covariance diagonals after every M-step.
+        Absolute (units of the data squared), as in scikit-learn and hmmlearn; in addition every
+        covariance keeps eigenvalues of at least 1e-10 times the data's variance (per dimension), a
+        floor that only acts where reg_covar is too small for the data's scale.
     n_iter : int
         Maximum number of EM iterations.
     tol : float

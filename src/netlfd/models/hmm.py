@@ -36,6 +36,9 @@ class GaussianHMM(GaussianEmissionModel):
         ``covariances_`` is always stored as ``(K, D, D)``.
     reg_covar : float
         Added to covariance diagonals after each M-step.
+        Absolute (units of the data squared), as in scikit-learn and hmmlearn; in addition every
+        covariance keeps eigenvalues of at least 1e-10 times the data's variance (per dimension), a
+        floor that only acts where reg_covar is too small for the data's scale.
     n_iter, tol : int, float
         Iteration cap and stopping tolerance on the change of the monitored objective.
     init : {"kmeans", "kbins", "random"}

@@ -221,6 +221,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
         Structure of each frame's covariance block.
     reg_covar : float
         Added to the diagonal of every frame covariance after each M-step.
+        Absolute; a floor relative to the data's variance keeps covariances positive definite.
     n_iter, tol : int, float
         EM iteration cap and tolerance on the weighted log-likelihood.
     init : {"kbins", "kmeans", "random"}
@@ -302,6 +303,7 @@ class TPHSMM(_TaskParameterized, HSMM):
         Structure of each frame's covariance block.
     reg_covar : float
         Added to the diagonal of every frame covariance after each M-step.
+        Absolute; a floor relative to the data's variance keeps covariances positive definite.
     n_iter, tol : int, float
         Baum-Welch iteration cap and tolerance (see :class:`~netlfd.models.GaussianHMM` for what is
         monitored with time-varying weights).

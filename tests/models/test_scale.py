@@ -29,11 +29,12 @@ def _plateaus(scale, seed=0):
 def test_covariances_positive_definite_at_large_scales(cls, covariance_type, scale):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = cls(4, covariance_type=covariance_type, init="kbins", n_iter=10, random_state=0)
-        model.fit(_plateaus(scale))
-    low = np.linalg.eigvalsh(model.covariances_).min()
-    # The within-state variance of the plateau dimension is 1e-6: it must survive, plus reg_covar.
-    assert low > 1e-6
+        for seed in (1, 3):  # data sets where a common centre gave a negative variance
+            model = cls(4, covariance_type=covariance_type, init="kbins", n_iter=10, random_state=0)
+            model.fit(_plateaus(scale, seed))
+            low = np.linalg.eigvalsh(model.covariances_).min()
+            # The within-state variance of the plateau dimension is 1e-6: it must survive, plus reg_covar.
+            assert low > 1e-6
 
 
 def test_relative_floor_keeps_rank_deficient_data_positive_definite():

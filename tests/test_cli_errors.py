@@ -42,7 +42,7 @@ def test_user_errors_of_nested_commands_are_one_message(exc, shown):
     result = CliRunner().invoke(_app(exc), ["group", "fail"])
     assert result.exit_code == 2
     assert shown in result.output
-    assert "Traceback" not in result.output and len(result.output.splitlines()) <= 4
+    assert result.output.startswith("Error: ") and len(result.output.splitlines()) == 1
 
 
 @pytest.mark.parametrize("exc", [RuntimeError("bug"), OSError("no file name"), KeyError("k")])
@@ -62,4 +62,4 @@ def test_real_command_into_an_existing_file(tmp_path):
     path.write_text("")
     result = CliRunner().invoke(app, ["run", "--out", str(path)])
     assert result.exit_code == 2, result.output
-    assert str(path.name) in result.output and "Traceback" not in result.output
+    assert str(path) in result.output and len(result.output.splitlines()) == 1

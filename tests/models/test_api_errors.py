@@ -31,7 +31,7 @@ def test_gmr_on_an_unfitted_model():
 
 def test_task_parameterized_without_frames():
     demos = _demos()
-    with pytest.raises(ValueError, match="TPHSMM.fit needs the frames"):
+    with pytest.raises(ValueError, match="frames must be one list of frames per demonstration, got NoneType"):
         TPHSMM(2).fit(demos)
     model = TPHSMM(2, n_iter=3, tol=-np.inf, random_state=0).fit(demos, _frames(demos))
     for bad in (None, 5, "ab"):

@@ -15,17 +15,8 @@ from netlfd.cli.insertion import insertion
 from netlfd.cli.letter import letter
 from netlfd.cli.teleop import teleop_app
 
-# The exception class typer's own error handling catches (typer vendors its click; take it from there).
-_ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
-
-class UserError(_ClickException):
-    """A user error shown as one message (in the CLI's error box), exit code 2 like a usage error."""
-
-    exit_code = 2
-
-
-def user_error(err: BaseException) -> UserError | None:
+def user_error(err: BaseException) -> str | None:
     """The one-line message of a user error raised under a command, or None for anything else.
 
     User errors are ValueError (bad values, refused files and folders, configuration mismatches) and
@@ -36,23 +27,26 @@ def user_error(err: BaseException) -> UserError | None:
         return None
     if isinstance(err, OSError) and err.filename is not None:
         where = err.filename if err.filename2 is None else f"{err.filename} -> {err.filename2}"
-        return UserError(f"{err.strerror or type(err).__name__}: {where}")
+        return f"{err.strerror or type(err).__name__}: {where}"
     if isinstance(err, ValueError):
-        return UserError(str(err) or type(err).__name__)
+        return str(err) or type(err).__name__
     return None
 
 
 class _Group(TyperGroup):
-    """Top-level group: every command and sub-command runs inside its ``invoke``."""
+    """Top-level group: every command and sub-command runs inside its ``invoke``, so a user error raised
+    anywhere below becomes one line on stderr and exit code 2 (as for a usage error)."""
 
     def invoke(self, ctx: typer.Context):
         try:
             return super().invoke(ctx)
         except (ValueError, OSError) as err:
-            converted = user_error(err)
-            if converted is None:
+            message = user_error(err)
+            if message is None:
                 raise
-            raise converted from err
+            # Plain text, not the error panel: the panel cuts long paths short with an ellipsis.
+            typer.echo(f"Error: {message}", err=True)
+            raise typer.Exit(code=2) from err
 
 
 app = typer.Typer(

@@ -146,8 +146,6 @@ class _TaskParameterized:
         -------
         self
         """
-        if frames is None:
-            raise ValueError(f"{type(self).__name__}.fit needs the frames of each demonstration")
         if not isinstance(self.n_init, (int, np.integer)) or self.n_init < 1:
             raise ValueError(f"n_init must be a positive integer, got {self.n_init!r}")
         stacked = self._stack(X, frames, fitted=False)

@@ -115,7 +115,7 @@ class EmissionStats:
     second : (K, D, D) or (K, D) array, ``sum_t r_tk (x_t - c_k)(x_t - c_k)^T`` (or its diagonal)
     """
 
-    block = 4096
+    block = 16384
 
     def __init__(self, means: np.ndarray, diag: bool) -> None:
         n_states, n_features = means.shape
@@ -131,16 +131,20 @@ class EmissionStats:
         """Add samples ``X (T, D)`` with weighted responsibilities ``resp (T, K)`` (``w_t * gamma_t``)."""
         self.mass += resp.sum(axis=0)
         active = np.flatnonzero(resp.any(axis=0))  # a state no sample reaches adds nothing
+        # Two (block, D) buffers reused for every block and state: no allocation in the loop.
+        centred = np.empty((min(self.block, len(X)), X.shape[1]))
+        weighted = np.empty_like(centred)
         for start in range(0, len(X), self.block):
             x, r = X[start : start + self.block], resp[start : start + self.block]
+            c, w = centred[: len(x)], weighted[: len(x)]
             for k in active:
-                centred = x - self.centres[k]
-                weighted = centred * r[:, k, None]
-                self.first[k] += weighted.sum(axis=0)
+                np.subtract(x, self.centres[k], out=c)
+                np.multiply(c, r[:, k, None], out=w)
+                self.first[k] += r[:, k] @ c
                 if self.diag:
-                    self.second[k] += np.einsum("td,td->d", weighted, centred)
+                    self.second[k] += np.einsum("td,td->d", w, c)
                 else:
-                    self.second[k] += weighted.T @ centred
+                    self.second[k] += w.T @ c
 
 
 class GaussianEmissionModel(BaseEstimator):

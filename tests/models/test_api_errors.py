@@ -143,3 +143,20 @@ def test_path_planner_model_and_states():
         with pytest.raises(ValueError, match="current must be a state index"):
             planner.plan(bad)
     assert planner.decide(0) in (1, 2)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.5, "3", None, True])
+def test_sample_sizes_are_checked(bad):
+    demos = _demos()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        models = [
+            cls(2, init="kbins", random_state=0).fit(demos) for cls in (GaussianMixture, GaussianHMM, HSMM)
+        ]
+    for model in models:
+        with pytest.raises(ValueError, match="n_s"):
+            model.sample(bad)
+    with pytest.raises(ValueError, match="n_steps"):
+        models[2].forward_variable(n_steps=bad if bad is not None else 0)
+    with pytest.raises(ValueError, match="not fitted"):
+        HSMM(2).sample(5)

@@ -244,6 +244,12 @@ class GaussianEmissionModel(BaseEstimator):
         self.startprob_ = check_probabilities("startprob_", self.startprob_, (k,))
         self.transmat_ = check_probabilities("transmat_", self.transmat_, (k, k))
 
+    def _check_sample_size(self, name: str, value) -> int:
+        """A fitted model and a positive integer number of samples or steps to draw."""
+        if not hasattr(self, "means_"):
+            raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")
+        return check_int(name, value, 1)
+
     def _check_fitted_input(self, X, min_length: int = 1) -> list[np.ndarray]:
         if not hasattr(self, "means_"):
             raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")

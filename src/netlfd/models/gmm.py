@@ -128,6 +128,7 @@ class GaussianMixture(GaussianEmissionModel):
 
     def sample(self, n_samples: int = 1, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw ``n_samples`` points; returns ``X (n, D)`` and their components ``(n,)``."""
+        n_samples = self._check_sample_size("n_samples", n_samples)
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._sample_emissions(labels, rng), labels

@@ -224,8 +224,7 @@ class GaussianHMM(GaussianEmissionModel):
 
     def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""
-        if int(n_steps) < 1:
-            raise ValueError(f"n_steps must be at least 1, got {n_steps}")
+        n_steps = self._check_sample_size("n_steps", n_steps)
         rng = np.random.default_rng(random_state)
         states = np.empty(n_steps, dtype=np.int64)
         states[0] = rng.choice(self.n_states, p=self.startprob_)

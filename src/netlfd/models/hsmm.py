@@ -229,9 +229,9 @@ class HSMM(GaussianHMM):
         (T, K) array, rows sum to 1.
         """
         if X is None:
-            if n_steps is None or n_steps < 1:
+            if n_steps is None:
                 raise ValueError("forward_variable needs observations X or a positive n_steps")
-            log_frameprob = np.zeros((int(n_steps), self.n_states))
+            log_frameprob = np.zeros((self._check_sample_size("n_steps", n_steps), self.n_states))
         else:
             (x,) = self._check_fitted_input([X])
             log_frameprob = self._log_emission(x)
@@ -273,6 +273,7 @@ class HSMM(GaussianHMM):
 
     def sample_states(self, n_steps: int, random_state=None) -> np.ndarray:
         """Draw a state sequence of ``n_steps`` from priors, durations and transitions, ``(n_steps,)``."""
+        n_steps = self._check_sample_size("n_steps", n_steps)
         rng = np.random.default_rng(random_state)
         pmf = np.exp(self.duration_log_pmf()[0])
         states = np.empty(n_steps, dtype=np.int64)

@@ -285,6 +285,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
 
     def sample(self, n_samples: int, frames, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw global points for the situation ``frames``; returns ``X (n, D)`` and components."""
+        n_samples = self._check_sample_size("n_samples", n_samples)
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._global_sample(labels, frames, rng), labels

@@ -200,3 +200,19 @@ def test_config_guard_accepts_extensions_and_any_list_order(tmp_path):
         prepare_folder(tmp_path, {**bigger, "methods": ["a", "d"]}, ext)  # neither superset nor subset
     with pytest.raises(ValueError, match="does not have"):
         prepare_folder(tmp_path, bigger, ("poses",))
+
+
+def test_a_forked_child_does_not_remove_its_parents_lock(tmp_path):
+    from netlfd.studies.runner import acquire_lock, release_lock
+
+    acquire_lock(tmp_path)
+    try:
+        pid = os.fork()
+        if pid == 0:  # the child inherits the bookkeeping of held locks, not the lock itself
+            release_lock(tmp_path)
+            os._exit(0)
+        os.waitpid(pid, 0)
+        assert json.loads((tmp_path / LOCK_FILE).read_text())["pid"] == os.getpid()
+    finally:
+        release_lock(tmp_path)
+    assert not (tmp_path / LOCK_FILE).exists()

@@ -313,6 +313,16 @@ def release_lock(out: Path) -> None:
     _held[path] -= 1
     if _held[path] == 0:
         del _held[path]
+        _remove_if_mine(path)
+
+
+def _remove_if_mine(path: Path) -> None:
+    """Delete a lock file only if this process wrote it (a forked child inherits ``_held``)."""
+    try:
+        owner = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return
+    if owner.get("pid") == os.getpid() and owner.get("host") == socket.gethostname():
         try:
             path.unlink()
         except FileNotFoundError:
@@ -323,10 +333,7 @@ def release_lock(out: Path) -> None:
 def _release_all() -> None:
     for path in list(_held):
         _held.pop(path, None)
-        try:
-            path.unlink()
-        except FileNotFoundError:
-            pass
+        _remove_if_mine(path)
 
 
 def load_records(out: Path) -> dict[str, dict[str, Any]]:

@@ -1,4 +1,5 @@
-"""Model-core benchmarks: weighted HMM EM vs hmmlearn, forward-backward at T=1e5, HSMM forward variable."""
+"""Model-core benchmarks: weighted HMM EM vs hmmlearn, forward-backward at T=1e5, HSMM forward variable,
+E-step emission statistics vs the former (T, D^2) outer products."""
 
 from __future__ import annotations
 
@@ -123,11 +124,47 @@ def bench_hsmm_forward(rng) -> None:
     print(f"hsmm_forward_variable linearity: time per sample T=5000 / T=1000 = {ratio:.2f}")
 
 
+def outer_product_stats(X: np.ndarray, resp: np.ndarray, centre: np.ndarray):
+    """The former E-step statistics: one (T, D^2) array of outer products around a common centre."""
+    centred = X - centre
+    first = resp.T @ centred
+    outer = (centred[:, :, None] * centred[:, None, :]).reshape(len(X), -1)
+    return first, (resp.T @ outer).reshape(-1, X.shape[1], X.shape[1])
+
+
+def bench_emission_stats(rng) -> None:
+    import tracemalloc
+
+    from netlfd.models.base import EmissionStats
+
+    for n_samples, n_features in ((5000, 9), (100_000, 24)):  # 1 kHz task-parameterized data at the end
+        X = rng.normal(size=(n_samples, n_features)) + 5.0
+        resp = rng.dirichlet(np.ones(10), size=n_samples)
+        means = rng.normal(size=(10, n_features))
+
+        def ours(X=X, resp=resp, means=means):
+            EmissionStats(means, diag=False).add(X, resp)
+
+        def ref(X=X, resp=resp, means=means):
+            outer_product_stats(X, resp, means.mean(axis=0))
+
+        name = f"emission_stats T={n_samples} D={n_features} K=10 vs (T, D^2) outer products"
+        report(name, best_time(ours, repeat=3), best_time(ref, repeat=3))
+        peaks = []
+        for fn in (ours, ref):
+            tracemalloc.start()
+            fn()
+            peaks.append(tracemalloc.get_traced_memory()[1] / 2**20)
+            tracemalloc.stop()
+        report(f"{name}, peak memory", peaks[0], peaks[1], unit="MiB")
+
+
 def main() -> None:
     rng = np.random.default_rng(0)
     bench_em(rng)
     bench_forward_backward(rng)
     bench_hsmm_forward(rng)
+    bench_emission_stats(rng)
 
 
 if __name__ == "__main__":

@@ -160,3 +160,13 @@ def test_sample_sizes_are_checked(bad):
         models[2].forward_variable(n_steps=bad if bad is not None else 0)
     with pytest.raises(ValueError, match="not fitted"):
         HSMM(2).sample(5)
+
+
+def test_warnings_point_at_the_callers_fit():
+    with pytest.warns(ConvergenceWarning) as caught:
+        HSMM(3, n_iter=1, init="kbins", random_state=0).fit(_demos())
+    assert caught[0].filename == __file__
+    demos = _demos()
+    with pytest.warns(ConvergenceWarning) as caught:
+        TPHSMM(2, n_iter=1, n_init=2, random_state=0).fit(demos, _frames(demos))
+    assert all(w.filename == __file__ for w in caught)

@@ -3,6 +3,7 @@ sufficient statistics and the M-step of the emission parameters (NetLfD Eq. 6-7)
 
 from __future__ import annotations
 
+import sys
 import warnings
 from dataclasses import dataclass, field
 
@@ -36,6 +37,18 @@ RELATIVE_COVARIANCE_FLOOR = 1e-10
 def nearest(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """Index of the nearest centre (Euclidean) of each row of ``X (T, D)``, for ``centres (K, D)``."""
     return ((X[:, None, :] - centres[None]) ** 2).sum(axis=2).argmin(axis=1)
+
+
+def user_stacklevel() -> int:
+    """``stacklevel`` for ``warnings.warn`` that names the first caller outside ``netlfd.models``.
+
+    To be called from the function that calls ``warnings.warn``; fit paths nest differently per model
+    (restarts, HSMM on top of the HMM), so a fixed level would point into the library.
+    """
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("netlfd.models"):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def _reseed_empty(Z: np.ndarray, w: np.ndarray, labels: np.ndarray, n_states: int) -> np.ndarray:
@@ -193,7 +206,7 @@ class GaussianEmissionModel(BaseEstimator):
                 f"{type(self).__name__}: EM stopped at n_iter={self.n_iter} without converging (last change "
                 f"of the objective {change:.3g}, tol={self.tol}); increase n_iter or tol",
                 ConvergenceWarning,
-                stacklevel=3,
+                stacklevel=user_stacklevel(),
             )
 
     # -- input --------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ from scipy.stats import norm
 
 from netlfd.models import _inference
 from netlfd.models._validation import check_array, check_int
+from netlfd.models.base import user_stacklevel
 from netlfd.models.hmm import GaussianHMM, _log
 
 # Longest duration (samples) a model may consider: the duration tables take 8 MB per state at this size,
@@ -160,7 +161,7 @@ class HSMM(GaussianHMM):
                 f"{self.duration_stds_[k]:.1f} samples), forcing early state switches; use "
                 "max_duration=None to derive it from the durations",
                 UserWarning,
-                stacklevel=4,
+                stacklevel=user_stacklevel(),
             )
 
     _fitted_attributes = (

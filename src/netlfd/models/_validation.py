@@ -7,10 +7,17 @@ from collections.abc import Sequence
 import numpy as np
 
 ArrayLike = np.ndarray | Sequence[np.ndarray]
+# A log-density below this is a sample ~1e125 standard deviations away: meaningless, and the kernels'
+# cumulative sums over a demonstration of such values would overflow to -inf (then NaN).
+_MIN_LOG_DENSITY = -1e250
 
 
 def as_sequences(
-    X: ArrayLike, n_features: int | None = None, min_length: int = 2, name: str = "X"
+    X: ArrayLike,
+    n_features: int | None = None,
+    min_length: int = 2,
+    name: str = "X",
+    max_abs: float = np.inf,
 ) -> list[np.ndarray]:
     """Return demonstrations as a list of C-contiguous float64 ``(T_m, D)`` arrays.
 
@@ -24,24 +31,31 @@ def as_sequences(
         Fewest samples a demonstration may have.
     name : str
         Name of the argument, used in error messages.
+    max_abs : float
+        Largest magnitude allowed (fitting refuses values whose squares overflow float64).
 
     Raises
     ------
     ValueError
-        On an empty list, a non-2-D or too short demonstration, mismatched dimensions or NaN/inf values;
-        the message names the demonstration and, for non-finite values, the sample.
+        On an empty list, a non-2-D or too short demonstration, mismatched dimensions, NaN/inf values or
+        values beyond ``max_abs``; the message names the demonstration and, for bad values, the sample.
     """
     if isinstance(X, np.ndarray) and X.ndim == 2:
         seqs = [X]
     elif isinstance(X, np.ndarray) and X.ndim == 1:
         raise ValueError(f"{name} must be a (T, D) array or a list of them, got a 1-D array")
+    elif isinstance(X, (str, bytes)) or not hasattr(X, "__iter__"):
+        raise ValueError(f"{name} must be a (T, D) array or a list of them, got {type(X).__name__}")
     else:
         seqs = list(X)
     if not seqs:
         raise ValueError(f"{name} holds no demonstration")
     out = []
     for m, x in enumerate(seqs):
-        x = np.asarray(x, dtype=np.float64)
+        try:
+            x = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{name}: demonstration {m} is not an array of numbers ({err})") from None
         if x.ndim != 2:
             raise ValueError(f"{name}: demonstration {m} must be 2-D (T, D), got shape {x.shape}")
         if x.shape[0] < min_length:
@@ -56,6 +70,13 @@ def as_sequences(
             t, j = np.argwhere(bad)[0]
             raise ValueError(
                 f"{name}: demonstration {m} has a non-finite value ({x[t, j]}) at sample {t}, dimension {j}"
+            )
+        big = np.abs(x) > max_abs
+        if big.any():
+            t, j = np.argwhere(big)[0]
+            raise ValueError(
+                f"{name}: demonstration {m} has a value of {x[t, j]} at sample {t}, dimension {j}, beyond "
+                f"{max_abs:g}: its variance would overflow float64 (rescale the data)"
             )
         out.append(np.ascontiguousarray(x))
     return out
@@ -122,3 +143,99 @@ def check_n_states(n_states: int, n_samples: int) -> None:
         raise ValueError(f"n_states must be a positive integer, got {n_states!r}")
     if n_states > n_samples:
         raise ValueError(f"n_states={n_states} exceeds the {n_samples} samples with non-zero weight")
+
+
+def check_scores(
+    log_b: np.ndarray, demos: Sequence[int] = (0,), bounds: Sequence[int] | None = None, name: str = "X"
+) -> np.ndarray:
+    """Refuse non-finite emission log-densities before they reach a kernel.
+
+    A Gaussian with a regularised covariance gives every finite sample a finite log-density, so a NaN, an
+    infinity or a value below -1e250 means the sample lies too far from the model for float64 (about
+    1e125 standard deviations and beyond) or the model holds non-finite or degenerate parameters; either
+    would make the recursions return NaN or a meaningless path.
+
+    Parameters
+    ----------
+    log_b : (T, K) array
+        Log-densities of the samples of one demonstration, or of several stacked ones.
+    demos : sequence of int
+        Index of each stacked demonstration (for the message).
+    bounds : sequence of int, optional
+        Row where each stacked demonstration starts; ``None`` for a single demonstration.
+    name : str
+        Name of the argument the samples came from.
+
+    Returns
+    -------
+    log_b, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the demonstration, the sample and the state.
+    """
+    bad = ~(log_b > _MIN_LOG_DENSITY) | ~np.isfinite(log_b)
+    if not bad.any():
+        return log_b
+    t, k = (int(v) for v in np.argwhere(bad)[0])
+    part = 0 if bounds is None else int(np.searchsorted(bounds, t, side="right")) - 1
+    sample = t - (0 if bounds is None else int(bounds[part]))
+    raise ValueError(
+        f"{name}: demonstration {demos[part]}, sample {sample}: the log-density under state {k} is "
+        f"{log_b[t, k]} (the sample is too far from the model for float64, or the model holds "
+        "non-finite or degenerate parameters)"
+    )
+
+
+def check_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """A finite float64 array of exactly ``shape``; ValueError naming ``name`` otherwise."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must hold numbers, got dtype {arr.dtype}")
+    arr = arr.astype(np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise ValueError(f"{name} has a non-finite value at index {tuple(np.argwhere(bad)[0].tolist())}")
+    return arr
+
+
+def check_probabilities(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """Non-negative entries summing to 1 along the last axis (each row of a transition matrix)."""
+    arr = check_array(name, value, shape)
+    if (arr < 0).any():
+        raise ValueError(
+            f"{name} has a negative probability at index {tuple(np.argwhere(arr < 0)[0].tolist())}"
+        )
+    sums = arr.sum(axis=-1)
+    off = np.flatnonzero(~np.isclose(sums, 1.0, rtol=0.0, atol=1e-8).ravel())
+    if off.size:
+        where = f" (row {off[0]})" if arr.ndim > 1 else ""
+        raise ValueError(f"{name} must sum to 1{where}, sums to {sums.ravel()[off[0]]}")
+    return arr
+
+
+def check_covariances(name: str, value, n_states: int, n_features: int) -> np.ndarray:
+    """Finite, symmetric, positive-definite ``(K, D, D)`` covariances."""
+    arr = check_array(name, value, (n_states, n_features, n_features))
+    scale = np.abs(arr).max(axis=(1, 2))
+    asym = np.abs(arr - arr.transpose(0, 2, 1)).max(axis=(1, 2)) > 1e-8 * np.maximum(scale, 1e-300)
+    if asym.any():
+        raise ValueError(f"{name}[{int(np.flatnonzero(asym)[0])}] is not symmetric")
+    for k in range(n_states):
+        try:
+            np.linalg.cholesky(arr[k])
+        except np.linalg.LinAlgError:
+            raise ValueError(f"{name}[{k}] is not positive definite") from None
+    return arr
+
+
+def check_int(name: str, value, low: int = 0, high: int | None = None) -> int:
+    """An integer (not a bool) in ``[low, high]``; ValueError naming ``name`` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < low or (high is not None and value > high):
+        raise ValueError(f"{name} must be in [{low}, {high if high is not None else 'inf'}], got {value}")
+    return int(value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
+from netlfd.models._validation import check_probabilities
 from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor, nearest
 
 
@@ -23,7 +24,10 @@ class GaussianMixture(GaussianEmissionModel):
     covariance_type : {"full", "diag"}
         ``covariances_`` is always stored as ``(K, D, D)``; "diag" keeps it diagonal.
     reg_covar : float
-        Added to the covariance diagonals after every M-step (units of the data squared).
+        Added to the covariance diagonals after every M-step.
+        Absolute (units of the data squared), as in scikit-learn and hmmlearn; in addition every
+        covariance keeps eigenvalues of at least 1e-10 times the data's variance (per dimension), a
+        floor that only acts where reg_covar is too small for the data's scale.
     n_iter : int
         Maximum number of EM iterations.
     tol : float
@@ -80,22 +84,24 @@ class GaussianMixture(GaussianEmissionModel):
         elif not hasattr(self, "weights_"):
             raise ValueError("weights_ must be set before fit when 'w' is not in init_params")
         self.monitor_ = Monitor(self.tol, self.n_iter)
+        bounds = np.cumsum([0] + [len(x) for x in seqs[:-1]])
         for _ in range(self.n_iter):
-            log_lik, resp = self._responsibilities(X_all)
+            log_lik, resp = self._responsibilities(X_all, range(len(seqs)), bounds)
             self.monitor_.report(float(w_all @ log_lik))
             self._m_step(X_all, w_all, resp)
             if self.monitor_.converged:
                 break
+        self._warn_if_not_converged()
         return self
 
-    def _responsibilities(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        log_joint = self._log_emission(X) + np.log(np.maximum(self.weights_, 1e-300))
+    def _responsibilities(self, X: np.ndarray, demos=(0,), bounds=None) -> tuple[np.ndarray, np.ndarray]:
+        log_joint = self._log_emission(X, demos, bounds) + np.log(np.maximum(self.weights_, 1e-300))
         log_lik = logsumexp(log_joint, axis=1)
         return log_lik, np.exp(log_joint - log_lik[:, None])
 
     def _m_step(self, X: np.ndarray, w: np.ndarray, resp: np.ndarray) -> None:
         weighted = resp * w[:, None]
-        stats = EmissionStats(self.means_.copy(), self.covariance_type == "diag")
+        stats = EmissionStats(self.means_, self.covariance_type == "diag")
         stats.add(X, weighted)
         if "w" in self.params:
             self.weights_ = stats.mass / stats.mass.sum()
@@ -104,7 +110,7 @@ class GaussianMixture(GaussianEmissionModel):
     def score(self, X) -> float:
         """Total log-likelihood of all samples of all demonstrations (not the per-sample mean)."""
         seqs = self._check_fitted_input(X)
-        return float(sum(self._responsibilities(x)[0].sum() for x in seqs))
+        return float(sum(self._responsibilities(x, (m,))[0].sum() for m, x in enumerate(seqs)))
 
     def score_samples(self, X: np.ndarray) -> np.ndarray:
         """Log-likelihood ``log p(x_t)`` of each row of a ``(T, D)`` array."""
@@ -122,9 +128,17 @@ class GaussianMixture(GaussianEmissionModel):
 
     def sample(self, n_samples: int = 1, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw ``n_samples`` points; returns ``X (n, D)`` and their components ``(n,)``."""
+        n_samples = self._check_sample_size("n_samples", n_samples)
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._sample_emissions(labels, rng), labels
+
+    _param_letters = "wmc"
+    _fitted_attributes = (*GaussianEmissionModel._fitted_attributes, "weights_")
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        self.weights_ = check_probabilities("weights_", self.weights_, (self.n_states,))
 
     @property
     def mixture_weights_(self) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netlfd.models import _inference
+from netlfd.models._validation import check_probabilities
 from netlfd.models.base import EmissionStats, GaussianEmissionModel, Monitor
 
 TOPOLOGIES = ("full", "left-right")
@@ -35,6 +36,9 @@ class GaussianHMM(GaussianEmissionModel):
         ``covariances_`` is always stored as ``(K, D, D)``.
     reg_covar : float
         Added to covariance diagonals after each M-step.
+        Absolute (units of the data squared), as in scikit-learn and hmmlearn; in addition every
+        covariance keeps eigenvalues of at least 1e-10 times the data's variance (per dimension), a
+        floor that only acts where reg_covar is too small for the data's scale.
     n_iter, tol : int, float
         Iteration cap and stopping tolerance on the change of the monitored objective.
     init : {"kmeans", "kbins", "random"}
@@ -93,8 +97,6 @@ class GaussianHMM(GaussianEmissionModel):
         sample_weight : None, one scalar per demonstration, or one (T_m,) array per demonstration
         """
         self._check_hyper_parameters()
-        if self.topology not in TOPOLOGIES:
-            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
         seqs, weights = self._prepare(X, sample_weight, min_length=2)
         self._em(seqs, weights)
         return self
@@ -110,6 +112,7 @@ class GaussianHMM(GaussianEmissionModel):
             self._m_step(stats)
             if self.monitor_.converged:
                 break
+        self._warn_if_not_converged()
         self.state_occupancy_ = self._e_step(seqs, weights)[1]["emission"].mass
         self.state_occupancy_ = self.state_occupancy_ / self.state_occupancy_.sum()
 
@@ -135,13 +138,19 @@ class GaussianHMM(GaussianEmissionModel):
                 raise ValueError(f"{name} must be non-negative and sum to 1 (per row)")
             setattr(self, name, value)
 
-    def _forward_backward(self, log_frameprob: np.ndarray, trans_weight: np.ndarray):
+    def _forward_backward(self, log_frameprob: np.ndarray, trans_weight: np.ndarray, demo: int = 0):
         log_lik, post, xi = _inference.forward_backward_scaled(
             self.startprob_, self.transmat_, log_frameprob, trans_weight
         )
         if not (np.isfinite(log_lik) and np.isfinite(post).all()):  # scaling failed: redo in log space
             log_lik, post, xi = _inference.forward_backward_log(
                 _log(self.startprob_), _log(self.transmat_), log_frameprob, trans_weight
+            )
+        if not (np.isfinite(log_lik) and np.isfinite(post).all() and np.isfinite(xi).all()):
+            raise ValueError(
+                f"X: demonstration {demo} has zero likelihood under the model: no state path of non-zero "
+                "probability explains it (check startprob_ and transmat_, which must be finite "
+                "probabilities)"
             )
         return log_lik, post, xi
 
@@ -151,21 +160,19 @@ class GaussianHMM(GaussianEmissionModel):
             "start": np.zeros(k),
             "start_mass": 0.0,
             "trans": np.zeros((k, k)),
-            "emission": EmissionStats(self.means_.copy(), self.covariance_type == "diag"),
+            "emission": EmissionStats(self.means_, self.covariance_type == "diag"),
         }
         # Demonstrations with zero weight contribute nothing to Q_w: leave them out of the E-step. The
         # others go through the emission densities and the statistics as one stacked array each.
         active = [m for m, w in enumerate(weights) if w.any()]
         X = np.concatenate([seqs[m] for m in active])
         bounds = np.cumsum([0] + [len(seqs[m]) for m in active])
-        log_b = self._log_emission(X)
+        log_b = self._log_emission(X, active, bounds[:-1])
         resp = np.empty_like(log_b)
         objective = 0.0
         for m, start, stop in zip(active, bounds[:-1], bounds[1:], strict=True):
             w = weights[m]
-            log_lik, post, xi = self._forward_backward(log_b[start:stop], w[:-1] * w[1:])
-            if not np.isfinite(log_lik):
-                raise FloatingPointError(f"demonstration {m} has zero likelihood under the model")
+            log_lik, post, xi = self._forward_backward(log_b[start:stop], w[:-1] * w[1:], m)
             objective += w.mean() * log_lik
             stats["start"] += w[0] * post[0]
             stats["start_mass"] += w[0]
@@ -186,7 +193,12 @@ class GaussianHMM(GaussianEmissionModel):
     def score(self, X) -> float:
         """Total log-likelihood ``sum_m log p(X_m)`` of one or several demonstrations."""
         seqs = self._check_fitted_input(X)
-        return float(sum(self._forward_backward(self._log_emission(x), np.ones(len(x) - 1))[0] for x in seqs))
+        return float(
+            sum(
+                self._forward_backward(self._log_emission(x, (m,)), np.ones(len(x) - 1), m)[0]
+                for m, x in enumerate(seqs)
+            )
+        )
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Smoothed state posteriors ``gamma_t(i) = P(z_t = i | x_1..x_T)`` of one demonstration, ``(T, K)``.
@@ -199,18 +211,47 @@ class GaussianHMM(GaussianEmissionModel):
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Viterbi state path ``(T,)`` of one ``(T, D)`` demonstration."""
         (x,) = self._check_fitted_input([X])
-        return _inference.viterbi(_log(self.startprob_), _log(self.transmat_), self._log_emission(x))[1]
+        return self._viterbi(self._log_emission(x))
+
+    def _viterbi(self, log_frameprob: np.ndarray, demo: int = 0) -> np.ndarray:
+        log_prob, path = _inference.viterbi(_log(self.startprob_), _log(self.transmat_), log_frameprob)
+        if not np.isfinite(log_prob):
+            raise ValueError(
+                f"X: demonstration {demo} has no state path of non-zero probability under the model "
+                "(check startprob_ and transmat_, which must be finite probabilities)"
+            )
+        return path
 
     def sample(self, n_steps: int, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw a sequence; returns observations ``(n_steps, D)`` and states ``(n_steps,)``."""
-        if int(n_steps) < 1:
-            raise ValueError(f"n_steps must be at least 1, got {n_steps}")
+        n_steps = self._check_sample_size("n_steps", n_steps)
         rng = np.random.default_rng(random_state)
         states = np.empty(n_steps, dtype=np.int64)
         states[0] = rng.choice(self.n_states, p=self.startprob_)
         for t in range(1, n_steps):
             states[t] = rng.choice(self.n_states, p=self.transmat_[states[t - 1]])
         return self._sample_emissions(states, rng), states
+
+    _param_letters = "stmc"
+
+    def _check_hyper_parameters(self) -> None:
+        super()._check_hyper_parameters()
+        if self.topology not in TOPOLOGIES:
+            raise ValueError(f"topology must be one of {TOPOLOGIES}, got {self.topology!r}")
+
+    _fitted_attributes = (
+        *GaussianEmissionModel._fitted_attributes,
+        "startprob_",
+        "transmat_",
+        "state_occupancy_",
+    )
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        self._check_chain_arrays()
+        self.state_occupancy_ = check_probabilities(
+            "state_occupancy_", self.state_occupancy_, (self.n_states,)
+        )
 
     @property
     def mixture_weights_(self) -> np.ndarray:

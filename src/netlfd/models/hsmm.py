@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.special import logsumexp
 from scipy.stats import norm
 
 from netlfd.models import _inference
+from netlfd.models._validation import check_array, check_int
+from netlfd.models.base import user_stacklevel
 from netlfd.models.hmm import GaussianHMM, _log
+
+# Longest duration (samples) a model may consider: the duration tables take 8 MB per state at this size,
+# and the forward variable costs O(T K max_duration) time.
+MAX_DURATION = 1_000_000
 
 
 def state_runs(path: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -82,8 +90,8 @@ class HSMM(GaussianHMM):
         super()._check_hyper_parameters()
         if not (np.isfinite(self.min_duration_std) and self.min_duration_std > 0):
             raise ValueError(f"min_duration_std must be positive (samples), got {self.min_duration_std}")
-        if self.max_duration is not None and int(self.max_duration) < 1:
-            raise ValueError(f"max_duration must be at least 1 sample or None, got {self.max_duration}")
+        if self.max_duration is not None:
+            check_int("max_duration", self.max_duration, 1, MAX_DURATION)
 
     def _em(self, seqs: list, weights: list) -> None:
         if "t" not in self.init_params and hasattr(self, "transmat_"):
@@ -108,13 +116,12 @@ class HSMM(GaussianHMM):
         return trans
 
     def _fit_durations(self, seqs: list, weights: list) -> None:
-        log_start, log_trans = _log(self.startprob_), _log(self.transmat_)
         lengths = [[] for _ in range(self.n_states)]
         run_weights = [[] for _ in range(self.n_states)]
-        for x, w in zip(seqs, weights, strict=True):
+        for m, (x, w) in enumerate(zip(seqs, weights, strict=True)):
             if not w.any():  # its runs would count with weight zero
                 continue
-            path = _inference.viterbi(log_start, log_trans, self._log_emission(x))[1]
+            path = self._viterbi(self._log_emission(x, (m,)), m)
             for state, start, length in zip(*state_runs(path), strict=True):
                 lengths[state].append(length)
                 run_weights[state].append(w[start : start + length].mean())
@@ -136,11 +143,44 @@ class HSMM(GaussianHMM):
         absorbing = rows <= 1e-12
         trans[absorbing] = np.eye(self.n_states)[absorbing]
         self.transmat_ = trans / trans.sum(axis=1, keepdims=True)
-        self.max_duration_ = int(
-            self.max_duration
-            if self.max_duration is not None
-            else np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max())
-        )
+        learned = int(np.ceil((self.duration_means_ + 4.0 * self.duration_stds_).max()))
+        if learned > MAX_DURATION and self.max_duration is None:
+            raise ValueError(
+                f"the learned durations need max_duration={learned} samples, more than the {MAX_DURATION} "
+                "supported: resample the demonstrations or use fewer states"
+            )
+        self.max_duration_ = int(self.max_duration if self.max_duration is not None else learned)
+        # Beyond mu + 2 sigma a state's duration is cut off for more than 2 % of its segments: the
+        # forward variable and Viterbi then switch states earlier than the demonstrations did.
+        cut = np.flatnonzero(self.duration_means_ + 2.0 * self.duration_stds_ > self.max_duration_)
+        if cut.size:
+            k = int(cut[0])
+            warnings.warn(
+                f"max_duration={self.max_duration_} truncates the learned durations of states "
+                f"{cut.tolist()} (state {k}: mean {self.duration_means_[k]:.1f}, std "
+                f"{self.duration_stds_[k]:.1f} samples), forcing early state switches; use "
+                "max_duration=None to derive it from the durations",
+                UserWarning,
+                stacklevel=user_stacklevel(),
+            )
+
+    _fitted_attributes = (
+        *GaussianHMM._fitted_attributes,
+        "duration_means_",
+        "duration_stds_",
+        "max_duration_",
+    )
+
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        k = self.n_states
+        for name in ("duration_means_", "duration_stds_"):
+            value = check_array(name, getattr(self, name), (k,))
+            if (value <= 0).any():
+                raise ValueError(f"{name} must be positive (samples), got {value}")
+            setattr(self, name, value)
+        # The duration tables and the forward variable hold (K, max_duration_) values per step.
+        self.max_duration_ = check_int("max_duration_", self.max_duration_, 1, MAX_DURATION)
 
     # -- duration model -----------------------------------------------------------------------
     def duration_log_pmf(self) -> tuple[np.ndarray, np.ndarray]:
@@ -158,11 +198,21 @@ class HSMM(GaussianHMM):
         log_survival = np.logaddexp.accumulate(log_pmf[:, ::-1], axis=1)[:, ::-1]
         return log_pmf, log_survival
 
-    def _forward(self, log_frameprob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _forward(self, log_frameprob: np.ndarray, demo: int = 0) -> tuple[np.ndarray, np.ndarray]:
         log_pmf, log_survival = self.duration_log_pmf()
-        return _inference.hsmm_forward(
+        log_end, log_occ = _inference.hsmm_forward(
             _log(self.startprob_), _log(self.transmat_), log_pmf, log_survival, log_frameprob
         )
+        # Every sample must be covered by some state with non-zero probability, else the activations
+        # would be 0/0.
+        dead = np.isnan(log_occ).any(axis=1) | ~(log_occ > -np.inf).any(axis=1)
+        if dead.any():
+            raise ValueError(
+                f"X: demonstration {demo}, sample {int(np.flatnonzero(dead)[0])}: no state can be active "
+                "with non-zero probability (check startprob_, transmat_ and the durations, which must be "
+                "finite; a horizon past an absorbing-free chain's durations ends here too)"
+            )
+        return log_end, log_occ
 
     def forward_variable(self, X: np.ndarray | None = None, n_steps: int | None = None) -> np.ndarray:
         """State activations ``h_t(i) = P(z_t = i | x_1..x_t)`` from the explicit-duration forward variable.
@@ -180,9 +230,9 @@ class HSMM(GaussianHMM):
         (T, K) array, rows sum to 1.
         """
         if X is None:
-            if n_steps is None or n_steps < 1:
+            if n_steps is None:
                 raise ValueError("forward_variable needs observations X or a positive n_steps")
-            log_frameprob = np.zeros((int(n_steps), self.n_states))
+            log_frameprob = np.zeros((self._check_sample_size("n_steps", n_steps), self.n_states))
         else:
             (x,) = self._check_fitted_input([X])
             log_frameprob = self._log_emission(x)
@@ -192,19 +242,27 @@ class HSMM(GaussianHMM):
     def score(self, X) -> float:
         """Total HSMM log-likelihood of one or several demonstrations (last segment may continue)."""
         seqs = self._check_fitted_input(X)
-        return float(sum(logsumexp(self._forward(self._log_emission(x))[1][-1]) for x in seqs))
+        return float(
+            sum(logsumexp(self._forward(self._log_emission(x, (m,)), m)[1][-1]) for m, x in enumerate(seqs))
+        )
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Most likely segmentation (explicit-duration Viterbi), ``(T,)`` states."""
         (x,) = self._check_fitted_input([X])
         log_pmf, log_survival = self.duration_log_pmf()
-        return _inference.hsmm_viterbi(
+        log_prob, path = _inference.hsmm_viterbi(
             _log(self.startprob_),
             _log(self.transmat_),
             log_pmf,
             log_survival,
             self._log_emission(x),
-        )[1]
+        )
+        if not np.isfinite(log_prob):
+            raise ValueError(
+                "X: demonstration 0 has no segmentation of non-zero probability under the model (check "
+                "startprob_, transmat_ and the durations, which must be finite probabilities)"
+            )
+        return path
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Filtered state activations ``P(z_t = i | x_1..x_t)`` of one demonstration, ``(T, K)``.
@@ -216,6 +274,7 @@ class HSMM(GaussianHMM):
 
     def sample_states(self, n_steps: int, random_state=None) -> np.ndarray:
         """Draw a state sequence of ``n_steps`` from priors, durations and transitions, ``(n_steps,)``."""
+        n_steps = self._check_sample_size("n_steps", n_steps)
         rng = np.random.default_rng(random_state)
         pmf = np.exp(self.duration_log_pmf()[0])
         states = np.empty(n_steps, dtype=np.int64)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from sklearn.base import clone
 
-from netlfd.models._validation import as_sequences
+from netlfd.models._validation import as_sequences, check_int
 from netlfd.models.frames import Frame, check_frames, product_of_frames
 from netlfd.models.gmm import GaussianMixture
 from netlfd.models.hsmm import HSMM
@@ -80,6 +80,10 @@ class _TaskParameterized:
         precisions : ndarray, same shape as covariances (only with ``return_precision``)
         """
         self._check_is_fitted()
+        if frames is None or isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
+            raise ValueError(
+                f"to_global needs the {self.n_frames_} frames of the new situation, got {frames!r}"
+            )
         (checked,) = check_frames([frames], 1, self.frame_dim_)
         if len(checked) != self.n_frames_:
             raise ValueError(f"got {len(checked)} frames, the model has {self.n_frames_}")
@@ -107,12 +111,26 @@ class _TaskParameterized:
         model.n_features_in_ = mean.shape[1]
         return model
 
+    def _check_fitted_arrays(self) -> None:
+        super()._check_fitted_arrays()
+        n_frames = check_int("n_frames_", self.n_frames_, 1)
+        frame_dim = check_int("frame_dim_", self.frame_dim_, 1)
+        if n_frames * frame_dim != self.means_.shape[1]:
+            raise ValueError(
+                f"n_frames_={n_frames} frames of frame_dim_={frame_dim} do not make the "
+                f"{self.means_.shape[1]} dimensions of means_"
+            )
+        frame_of = np.repeat(np.arange(n_frames), frame_dim)
+        cross = self.covariances_ * (frame_of[:, None] != frame_of[None, :])
+        if cross.any():
+            raise ValueError("covariances_ must be block diagonal over frames")
+
     def _check_is_fitted(self) -> None:
         if not hasattr(self, "means_"):
             raise ValueError(f"{type(self).__name__} is not fitted yet: call fit first")
 
     # -- fitting ------------------------------------------------------------------------------
-    def fit(self, X, frames, sample_weight=None):
+    def fit(self, X, frames=None, sample_weight=None):
         """Fit to demonstrations seen from their task frames.
 
         Parameters
@@ -201,6 +219,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
         Structure of each frame's covariance block.
     reg_covar : float
         Added to the diagonal of every frame covariance after each M-step.
+        Absolute; a floor relative to the data's variance keeps covariances positive definite.
     n_iter, tol : int, float
         EM iteration cap and tolerance on the weighted log-likelihood.
     init : {"kbins", "kmeans", "random"}
@@ -248,6 +267,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
         self.n_init = n_init
 
     _core_class = GaussianMixture
+    _fitted_attributes = (*GaussianMixture._fitted_attributes, "n_frames_", "frame_dim_")
 
     def score_samples(self, X: np.ndarray, frames) -> np.ndarray:
         """Log-likelihood of each sample of one demonstration, shape (T,)."""
@@ -265,6 +285,7 @@ class TPGaussianMixture(_TaskParameterized, GaussianMixture):
 
     def sample(self, n_samples: int, frames, random_state=None) -> tuple[np.ndarray, np.ndarray]:
         """Draw global points for the situation ``frames``; returns ``X (n, D)`` and components."""
+        n_samples = self._check_sample_size("n_samples", n_samples)
         rng = np.random.default_rng(random_state)
         labels = rng.choice(self.n_states, size=n_samples, p=self.weights_)
         return self._global_sample(labels, frames, rng), labels
@@ -281,6 +302,7 @@ class TPHSMM(_TaskParameterized, HSMM):
         Structure of each frame's covariance block.
     reg_covar : float
         Added to the diagonal of every frame covariance after each M-step.
+        Absolute; a floor relative to the data's variance keeps covariances positive definite.
     n_iter, tol : int, float
         Baum-Welch iteration cap and tolerance (see :class:`~netlfd.models.GaussianHMM` for what is
         monitored with time-varying weights).
@@ -338,6 +360,7 @@ class TPHSMM(_TaskParameterized, HSMM):
         self.n_init = n_init
 
     _core_class = HSMM
+    _fitted_attributes = (*HSMM._fitted_attributes, "n_frames_", "frame_dim_")
 
     def forward_variable(
         self, X: np.ndarray | None = None, frames=None, n_steps: int | None = None

@@ -71,12 +71,12 @@ app.add_typer(demo_app, name="demo")
 
 def _check_out_folder(out: Path) -> None:
     if out.exists() and not out.is_dir():
-        raise typer.BadParameter(f"{out} is a file, not a folder", param_hint="--out")
+        raise ValueError(f"--out: {out} is a file, not a folder")
 
 
 def _check_seed(seed: int) -> None:
     if seed < 0:
-        raise typer.BadParameter(f"the seed must be >= 0, got {seed}", param_hint="--seed")
+        raise ValueError(f"--seed: the seed must be >= 0, got {seed}")
 
 
 @app.command()
@@ -93,14 +93,8 @@ def run(
     _check_out_folder(out)
     _check_seed(seed)
     if participants < 1:
-        raise typer.BadParameter(
-            f"need at least 1 participant, got {participants}", param_hint="--participants"
-        )
-    try:
-        table, report = run_main_job(out, seed=seed, participants=participants, workers=workers)
-    except ValueError as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from err
+        raise ValueError(f"--participants: need at least 1 participant, got {participants}")
+    table, report = run_main_job(out, seed=seed, participants=participants, workers=workers)
     typer.echo(table)
     typer.echo(f"report: {report.resolve()}")
     typer.echo(f"figures: {(out / 'figures').resolve()}")

@@ -94,6 +94,15 @@ def test_rerun_resumes_and_a_bad_option_writes_nothing(default_population, tmp_p
     assert res.exit_code == 2 and "participants" in res.output and not bad.exists()
     with pytest.raises(ValueError, match="seed"):
         PopulationConfig(seed=-1).check()
+    # more participants extend a run: only the new participant is simulated
+    small = tmp_path / "small"
+    for n in (2, 3):
+        res = CliRunner().invoke(app, ["teleop", "population", "--out", str(small), "--participants", str(n)])
+        assert res.exit_code == 0, res.output
+    assert len((small / "units.jsonl").read_text().splitlines()) == 3
+    assert len(_read(small / "demos.csv")) == 30
+    res = CliRunner().invoke(app, ["teleop", "population", "--out", str(small), "--seed", "5"])
+    assert res.exit_code == 2  # another population is not an extension
 
 
 @pytest.mark.slow

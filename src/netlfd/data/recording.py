@@ -154,6 +154,10 @@ class Recording:
         return np.arange(lo, hi, factor, dtype=np.int64)
 
     def _factor(self, rate_hz: float) -> int:
+        if not (isinstance(rate_hz, int | float) and np.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(
+                f"Recording.demonstration: rate_hz must be a finite number > 0 Hz, got {rate_hz!r}"
+            )
         ratio = 1.0 / (self.dt * float(rate_hz))
         factor = int(round(ratio))
         if factor < 1 or abs(ratio - factor) > 1e-9:

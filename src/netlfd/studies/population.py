@@ -364,12 +364,13 @@ def run_population(
     if out.exists() and not out.is_dir():
         raise ValueError(f"the results folder {out} is a file")
     config = asdict(cfg)
-    prepare_folder(out, config)
+    prepare_folder(out, config, extensible=("participants",))
     records = run_units(
         partial(participant_rows, config=config),
         [{"participant": p} for p in range(cfg.participants)],
         out,
         config,
+        extensible=("participants",),
         workers=workers,
         scheduler=scheduler,
         description="participants",

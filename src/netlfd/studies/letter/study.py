@@ -34,12 +34,15 @@ def run_letter_study(
     cfg.check()
     out = Path(out)
     config = asdict(cfg)
-    prepare_folder(out, config)  # refuse another configuration before any work
+    # a unit depends on its participant and experiment alone, so more of either extends a study
+    extensible = ("participants", "experiments")
+    prepare_folder(out, config, extensible=extensible)  # refuse another configuration before any work
     records = run_units(
         partial(run_unit, out=str(out.resolve()), config=config),
         study_units(cfg),
         out,
         config,
+        extensible=extensible,
         workers=workers,
         scheduler=scheduler,
         description="letter participants",

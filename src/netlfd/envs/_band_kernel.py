@@ -1,0 +1,380 @@
+"""Jitted physics of the rubber-band testbed: band tension, band state machine, pillar and base contact.
+
+Everything here is a function of plain float64 arrays so that the 1 kHz teleoperation kernel can call it;
+all helpers live in this one module because numba's on-disk cache does not notice edits to helpers in other
+modules. :mod:`netlfd.envs.rubber_band` builds the parameter vector (:data:`BAND_PARAMS`) from a
+:class:`~netlfd.envs.rubber_band.RubberBandTask` and documents the geometry; this module only computes.
+
+Model (all **[P]**, the paper gives no numbers)
+-----------------------------------------------
+* The band is a closed elastic loop of rest length ``L0`` and stiffness ``k`` around the anchor pillar and
+  one holder: a pillar (start or target) or the tip hook. Its length ``L`` is the open-belt length around
+  the two circles (radii ``r_a`` and ``r_holder``, centre distance ``d``), wrap arcs included::
+
+      L = 2 sqrt(d^2 - (r_a - r_h)^2) + pi (r_a + r_h) + 2 (r_a - r_h) asin((r_a - r_h) / d)
+
+  and its tension ``T = k max(0, L - L0)``. On the anchor the band sits at ``band_height`` above the base;
+  on the tip, at the hook centre ``x_tip`` (so ``d`` is the 3-D distance there).
+* Force of the band on the tip: ``F = -T dL/dx = 2 T cos(beta) u`` with ``u`` the unit vector from the
+  hook centre to the anchor's band point and ``sin(beta) = (r_a - r_h) / d`` (both strands pull).
+* Contact: the hook is a sphere of radius ``hook_radius`` centred on ``x_tip``; the three pillars are solid
+  cylinders on the base plane ``z = z_base``; penalty force ``max(0, k_c delta - b_c v.n) n`` on the
+  penetration ``delta`` along the outward normal ``n`` (the letter's surface model).
+
+State machine (``state[MODE]``; rules in the order they are tested each tick)
+-----------------------------------------------------------------------------
+ON_START / ON_TARGET (the band on that pillar, at height ``state[BAND_Z]``):
+  *hook* -> ON_TIP: the tip rises through the band's height (``z_prev < band_z <= z_tip``) inside the
+  capture zone: horizontal distance to the pillar axis ``<= r_p + r_h + capture_tolerance`` and on the
+  pillar's far side (angle to the direction anchor -> pillar ``<= capture_angle``), where the band wraps
+  the pillar. The pillar is then *enclosed* by the loop.
+ON_TIP (the band on the hook):
+  1. *lift over the top*: an enclosed pillar is released when the hook centre rises above its top.
+  2. *wrap*: a pillar (start or target) becomes enclosed when the hook is below its top and its axis lies
+     between the strands: along the anchor -> tip line between the two, lateral offset ``< r_p + r_h``.
+  3. *transfer* -> ON_START / ON_TARGET: the enclosed pillar takes the band once the loop around it is
+     at least as long as the loop around the tip (``L_tip <= L_pillar``: the hook is inside the taut band
+     and loses contact); the band stays on the pillar at the hook's height.
+  4. *over-stretch* -> DROPPED (``REASON_OVERSTRETCH``): ``L > max_stretch * L0``, the band snaps off.
+  5. *slack* -> DROPPED (``REASON_SLACK``): ``L <= L0``; only tension holds the band in the hook.
+  6. *outside the hook* -> DROPPED (``REASON_HOOK``): the pull direction leaves the cone of half-angle
+     ``hold_angle`` around the hook's holding direction (a unit vector fixed in the device frame: the
+     follower is a 3-DoF point, its stylus does not turn), and the band slides out of the hook.
+  7. *lost the anchor* -> DROPPED (``REASON_ANCHOR``): the strand pulls the band up the anchor pillar
+     more steeply than its friction angle, ``z_tip - z_band_anchor > anchor_friction * d_xy``; the band
+     climbs over the anchor's top and the pillars lose it.
+DROPPED: absorbing; only contact forces remain.
+
+A demonstration succeeds when it ends in ON_TARGET (the band stretched between anchor and target pillar).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "BAND_PARAMS",
+    "BAND_STATE",
+    "KIND_RUBBER_BAND",
+    "MODES",
+    "REASONS",
+    "ON_START",
+    "ON_TIP",
+    "ON_TARGET",
+    "DROPPED",
+    "belt_length",
+    "band_update",
+    "band_step",
+    "band_replay",
+    "initial_state",
+]
+
+#: Code of the rubber-band world in ``params[0]`` (the letter's penalty plane is 0).
+KIND_RUBBER_BAND = 1.0
+
+#: Layout of the parameter vector (m, N/m, N s/m, rad; hold direction a unit vector).
+BAND_PARAMS = (
+    "kind",
+    "z_base",
+    "anchor_x",
+    "anchor_y",
+    "anchor_r",
+    "anchor_h",
+    "start_x",
+    "start_y",
+    "start_r",
+    "start_h",
+    "target_x",
+    "target_y",
+    "target_r",
+    "target_h",
+    "band_height",
+    "rest_length",
+    "stiffness",
+    "max_stretch",
+    "hook_radius",
+    "capture_tolerance",
+    "capture_angle",
+    "hold_angle",
+    "hold_x",
+    "hold_y",
+    "hold_z",
+    "anchor_friction",
+    "k_contact",
+    "b_contact",
+)
+N_BAND_PARAMS = len(BAND_PARAMS)
+(_KIND, _ZB, _AX, _AY, _AR, _AH) = range(6)
+_PILLAR0 = 6  # start pillar x, y, r, h at 6..9, target at 10..13
+(_HB, _L0, _KB, _LAM, _RH, _CTOL, _CANG, _HANG, _HX, _HY, _HZ, _MU, _KC, _BC) = range(14, 28)
+assert N_BAND_PARAMS == 28
+
+#: Layout of the state vector: mode code, enclosed pillar (-1 none, 0 start, 1 target), the band's height
+#: on the pillar holding it (m), the tip height of the previous tick (m), failure reason code, band length
+#: L (m) and tension T (N) (the last two are outputs).
+BAND_STATE = ("mode", "enclosed", "band_z", "z_prev", "reason", "length", "tension")
+N_BAND_STATE = len(BAND_STATE)
+MODE, ENCLOSED, BAND_Z, Z_PREV, REASON, LENGTH, TENSION = range(7)
+
+ON_START, ON_TIP, ON_TARGET, DROPPED = 0, 1, 2, 3
+MODES = ("on_start", "on_tip", "on_target", "dropped")
+REASON_NONE, REASON_OVERSTRETCH, REASON_SLACK, REASON_HOOK, REASON_ANCHOR = 0, 1, 2, 3, 4
+REASONS = (
+    "",
+    "over-stretched: the band snapped off",
+    "slack: the band fell out of the hook",
+    "pulled outside the hook: the band slid off the tip",
+    "lost the anchor: the band climbed over the anchor pillar",
+)
+
+
+@njit(cache=True)
+def belt_length(d: float, r1: float, r2: float) -> float:
+    """Length (m) of a taut loop around two circles of radii ``r1``, ``r2`` (m) whose centres are ``d`` apart."""
+    dr = r1 - r2
+    if d <= abs(dr) + 1e-12:  # one circle inside the other: the loop hugs the larger one
+        d = abs(dr) + 1e-12
+    return 2.0 * math.sqrt(d * d - dr * dr) + math.pi * (r1 + r2) + 2.0 * dr * math.asin(dr / d)
+
+
+@njit(cache=True)
+def _contact(cx, cy, z0, r, h, rh, kc, bc, x, v, f):
+    """Add the penalty force of a solid cylinder (axis (cx, cy), base z0, radius r, height h) on the hook."""
+    dx = x[0] - cx
+    dy = x[1] - cy
+    rho = math.sqrt(dx * dx + dy * dy)
+    top = z0 + h
+    if rho > r:
+        qx = cx + dx * r / rho
+        qy = cy + dy * r / rho
+    else:
+        qx = x[0]
+        qy = x[1]
+    qz = min(max(x[2], z0), top)
+    ex = x[0] - qx
+    ey = x[1] - qy
+    ez = x[2] - qz
+    dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if dist > 0.0:
+        if dist >= rh:
+            return
+        delta = rh - dist
+        nx, ny, nz = ex / dist, ey / dist, ez / dist
+    else:
+        # the hook centre is inside the pillar: push it out through the nearer face
+        side = r - rho
+        up = top - x[2]
+        if up <= side or rho == 0.0:
+            nx, ny, nz = 0.0, 0.0, 1.0
+            delta = rh + up
+        else:
+            nx, ny, nz = dx / rho, dy / rho, 0.0
+            delta = rh + side
+    fn = kc * delta - bc * (v[0] * nx + v[1] * ny + v[2] * nz)
+    if fn > 0.0:
+        f[0] += fn * nx
+        f[1] += fn * ny
+        f[2] += fn * nz
+
+
+@njit(cache=True)
+def band_update(params, state, x_tip, v_tip, dt, force):
+    """Advance the band by one tick in place and write the force on the tip.
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+        World parameters, layout :data:`BAND_PARAMS`.
+    state : ndarray, shape (len(BAND_STATE),)
+        Band state, layout :data:`BAND_STATE`; updated in place.
+    x_tip, v_tip : ndarray, shape (3,)
+        Hook-centre position (m) and velocity (m/s) in the device frame.
+    dt : float
+        Tick length, s (the quasi-static band does not need it; kept for the loop's calling convention).
+    force : ndarray, shape (3,)
+        Output: band tension (when on the tip) plus pillar and base contact, N.
+    """
+    z0 = params[_ZB]
+    rh = params[_RH]
+    kc = params[_KC]
+    bc = params[_BC]
+    ax = params[_AX]
+    ay = params[_AY]
+    ra = params[_AR]
+    za = z0 + params[_HB]
+    l0 = params[_L0]
+    kb = params[_KB]
+    force[0] = 0.0
+    force[1] = 0.0
+    force[2] = 0.0
+    # contact: anchor, start and target pillars, base plane
+    _contact(ax, ay, z0, ra, params[_AH], rh, kc, bc, x_tip, v_tip, force)
+    for p in range(2):
+        o = _PILLAR0 + 4 * p
+        _contact(params[o], params[o + 1], z0, params[o + 2], params[o + 3], rh, kc, bc, x_tip, v_tip, force)
+    pen = z0 + rh - x_tip[2]
+    if pen > 0.0:
+        fn = kc * pen - bc * v_tip[2]
+        if fn > 0.0:
+            force[2] += fn
+
+    mode = int(state[MODE])
+    if mode == ON_START or mode == ON_TARGET:
+        p = 0 if mode == ON_START else 1
+        o = _PILLAR0 + 4 * p
+        cx, cy, rp = params[o], params[o + 1], params[o + 2]
+        ux = cx - ax
+        uy = cy - ay
+        dap = math.sqrt(ux * ux + uy * uy)
+        rx = x_tip[0] - cx
+        ry = x_tip[1] - cy
+        rho = math.sqrt(rx * rx + ry * ry)
+        zb = state[BAND_Z]
+        hooked = (
+            rho > 0.0
+            and rho <= rp + rh + params[_CTOL]
+            and (rx * ux + ry * uy) >= math.cos(params[_CANG]) * rho * dap
+            and state[Z_PREV] < zb <= x_tip[2]
+        )
+        if hooked:
+            mode = ON_TIP
+            state[ENCLOSED] = p
+        else:
+            lp = belt_length(dap, ra, rp)
+            state[LENGTH] = lp
+            state[TENSION] = kb * max(0.0, lp - l0)
+
+    if mode == ON_TIP:
+        wx = ax - x_tip[0]
+        wy = ay - x_tip[1]
+        wz = za - x_tip[2]
+        dxy = math.sqrt(wx * wx + wy * wy)
+        d = math.sqrt(dxy * dxy + wz * wz)
+        length = belt_length(d, ra, rh)
+        e = int(state[ENCLOSED])
+        if e >= 0 and x_tip[2] > z0 + params[_PILLAR0 + 4 * e + 3]:
+            e = -1  # rule 1: lifted over the top
+        if e < 0 and dxy > 0.0:
+            for p in range(2):
+                o = _PILLAR0 + 4 * p
+                if x_tip[2] < z0 + params[o + 3]:
+                    sx = params[o] - ax
+                    sy = params[o + 1] - ay
+                    along = -(sx * wx + sy * wy) / dxy
+                    lateral = abs(sx * wy - sy * wx) / dxy
+                    if 0.0 < along < dxy and lateral < params[o + 2] + rh:
+                        e = p  # rule 2: the strands wrap the pillar
+                        break
+        state[ENCLOSED] = e
+        transferred = False
+        if e >= 0:
+            o = _PILLAR0 + 4 * e
+            sx = params[o] - ax
+            sy = params[o + 1] - ay
+            lp = belt_length(math.sqrt(sx * sx + sy * sy), ra, params[o + 2])
+            if length <= lp:  # rule 3: the pillar holds the band, the hook comes free
+                transferred = True
+                mode = ON_START if e == 0 else ON_TARGET
+                state[BAND_Z] = min(max(x_tip[2], z0), z0 + params[o + 3])
+                state[ENCLOSED] = -1.0
+                state[LENGTH] = lp
+                state[TENSION] = kb * max(0.0, lp - l0)
+        if not transferred:
+            hx, hy, hz = params[_HX], params[_HY], params[_HZ]
+            cos_hold = (wx * hx + wy * hy + wz * hz) / d if d > 0.0 else 1.0
+            reason = REASON_NONE
+            if length > params[_LAM] * l0:
+                reason = REASON_OVERSTRETCH
+            elif length <= l0:
+                reason = REASON_SLACK
+            elif cos_hold < math.cos(params[_HANG]):
+                reason = REASON_HOOK
+            elif -wz > params[_MU] * dxy:
+                reason = REASON_ANCHOR
+            if reason != REASON_NONE:
+                mode = DROPPED
+                state[REASON] = reason
+                state[ENCLOSED] = -1.0
+                state[LENGTH] = 0.0
+                state[TENSION] = 0.0
+            else:
+                tension = kb * (length - l0)
+                dr = ra - rh
+                scale = 2.0 * tension * math.sqrt(max(d * d - dr * dr, 0.0)) / (d * d)
+                force[0] += scale * wx
+                force[1] += scale * wy
+                force[2] += scale * wz
+                state[LENGTH] = length
+                state[TENSION] = tension
+    state[MODE] = mode
+    state[Z_PREV] = x_tip[2]
+
+
+@njit(cache=True)
+def band_step(params, state, x_tip, v_tip, dt):
+    """One tick without side effects: ``(force (3,) N, new_state)`` (see :func:`band_update`)."""
+    new_state = state.copy()
+    force = np.zeros(3)
+    band_update(params, new_state, x_tip, v_tip, dt, force)
+    return force, new_state
+
+
+@njit(cache=True)
+def initial_state(params, x_tip):
+    """State at the start of a demonstration: the band on the start pillar at ``band_height``.
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+    x_tip : ndarray, shape (3,)
+        Tip position at the start, m (its height starts the hook's crossing test).
+
+    Returns
+    -------
+    state : ndarray, shape (len(BAND_STATE),)
+    """
+    state = np.zeros(N_BAND_STATE)
+    state[MODE] = ON_START
+    state[ENCLOSED] = -1.0
+    state[BAND_Z] = params[_ZB] + params[_HB]
+    state[Z_PREV] = x_tip[2]
+    sx = params[_PILLAR0] - params[_AX]
+    sy = params[_PILLAR0 + 1] - params[_AY]
+    state[LENGTH] = belt_length(math.sqrt(sx * sx + sy * sy), params[_AR], params[_PILLAR0 + 2])
+    state[TENSION] = params[_KB] * max(0.0, state[LENGTH] - params[_L0])
+    return state
+
+
+@njit(cache=True)
+def band_replay(params, state0, x_tip, dt, forces, states):
+    """Replay a tip trajectory through :func:`band_update` (velocity by backward difference).
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+    state0 : ndarray, shape (len(BAND_STATE),)
+        State before the first sample (not modified).
+    x_tip : ndarray, shape (T, 3)
+        Tip positions at a fixed rate, m.
+    dt : float
+        Sample period, s.
+    forces : ndarray, shape (T, 3)
+        Output: force on the tip at each sample, N.
+    states : ndarray, shape (T, len(BAND_STATE))
+        Output: state after each sample.
+    """
+    state = state0.copy()
+    v = np.zeros(3)
+    f = np.zeros(3)
+    for t in range(x_tip.shape[0]):
+        if t > 0:
+            for i in range(3):
+                v[i] = (x_tip[t, i] - x_tip[t - 1, i]) / dt
+        band_update(params, state, x_tip[t], v, dt, f)
+        for i in range(3):
+            forces[t, i] = f[i]
+        for i in range(N_BAND_STATE):
+            states[t, i] = state[i]

@@ -1,0 +1,494 @@
+"""Rubber-band placement testbed of NetLfD Sec. V-B (Fig. 12): geometry, task, configurations, frames, rules.
+
+The follower is a Geomagic Touch with a hook attachment, so the testbed is at the scale of its workspace
+(about +-7 cm around the device-frame origin, the workspace centre). On a base plate at ``z = z_base`` stand
+an anchor pillar and two adjustable pillars, *start* and *target* (solid cylinders). A closed elastic band is
+stretched between the anchor and one holder: at first the start pillar, during the carry the tip's hook,
+at the end (success) the target pillar. The operator hooks the band behind the start pillar, lifts it over
+the pillar's top, carries it under tension, lowers it behind the target pillar and withdraws around it.
+
+The physics and the state machine are in :mod:`netlfd.envs._band_kernel` (jitted, array-parameterised, so
+that the teleoperation loop can call it at 1 kHz); this module holds the parameters
+(:class:`RubberBandTask`, SI units), the configurations of Fig. 12b/c, the four TP-HSMM frames, the
+operator's via-points, and the replay of a tip trajectory through the rules.
+
+Every number is a **[P]** engineering choice (the paper gives no dimensions). Scale: pillars of radius 4 mm
+and height 15 mm; pillar holes 40-56 mm from the anchor. Band: the notes of the specification propose
+``L0 = 40 mm``, ``k = 40 N/m``; around two pillars 30-60 mm apart a closed loop is 85-145 mm long, which
+would give 2 T = 3.6-8 N on the tip (beyond the Touch's 3.3 N) and over-stretch at 2.5 L0 = 100 mm before
+the far pillars are reached. The defaults here, ``L0 = 70 mm``, ``k = 10 N/m``, break at 2.5 L0 = 175 mm
+and keep the pull on the tip at 0.4-1.6 N over the configurations, so that every configuration starts
+stretched and stays renderable. Contact: 400 N/m (the CHAI3D Touch limit), 1 N s/m, as the letter's surface.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from netlfd.envs import _band_kernel as _k
+from netlfd.envs._band_kernel import BAND_PARAMS, BAND_STATE, DROPPED, MODES, ON_START, ON_TARGET, ON_TIP
+
+__all__ = [
+    "BAND_PARAMS",
+    "BAND_STATE",
+    "HOLES",
+    "PHASES",
+    "BandConfiguration",
+    "RubberBandTask",
+    "training_configurations",
+    "novel_configurations",
+    "frames",
+    "outcome",
+    "minimum_jerk_path",
+]
+
+#: Phases of the via-point path (one label per segment).
+PHASES = ("approach", "hook", "lift", "carry", "lower", "withdraw")
+
+#: Pillar holes of the testbed, (dx, dy) from the anchor axis in m ([P], 40-56 mm from the anchor, within
+#: +-35 deg of the anchor's axis so that the hook's holding cone covers every pull direction).
+HOLES: dict[str, tuple[float, float]] = {
+    "A": (0.035, 0.020),
+    "B": (0.050, 0.025),
+    "C": (0.040, 0.000),
+    "D": (0.035, -0.020),
+    "E": (0.050, -0.025),
+    "F": (0.055, 0.000),
+}
+
+
+@dataclass(frozen=True)
+class BandConfiguration:
+    """A start/target pillar pair, by hole name (:data:`HOLES`)."""
+
+    start: str
+    target: str
+
+    def __post_init__(self) -> None:
+        for h in (self.start, self.target):
+            if h not in HOLES:
+                raise ValueError(f"BandConfiguration: unknown hole {h!r} (known: {sorted(HOLES)})")
+        if self.start == self.target:
+            raise ValueError("BandConfiguration: start and target must be different holes")
+
+    @property
+    def name(self) -> str:
+        """``"A-D"``: start hole, target hole."""
+        return f"{self.start}-{self.target}"
+
+
+def training_configurations() -> list[BandConfiguration]:
+    """The four demonstrated start/target pairs (as in Fig. 12b): holes A, B, D, E, crossing both ways."""
+    return [
+        BandConfiguration("A", "D"),
+        BandConfiguration("B", "E"),
+        BandConfiguration("D", "B"),
+        BandConfiguration("E", "A"),
+    ]
+
+
+def novel_configurations() -> list[BandConfiguration]:
+    """Five test conditions (as in Fig. 12c): each starts or ends at hole C or F, never demonstrated."""
+    return [
+        BandConfiguration("C", "E"),
+        BandConfiguration("F", "A"),
+        BandConfiguration("A", "C"),
+        BandConfiguration("E", "F"),
+        BandConfiguration("B", "C"),
+    ]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _rot(u: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
+
+
+@dataclass(frozen=True)
+class RubberBandTask:
+    """The rubber-band testbed, its band, the tip hook and the operator's via-point path.
+
+    Positions are in the follower's device frame (origin at the workspace centre, z up), m.
+
+    Parameters
+    ----------
+    z_base : float
+        Height of the base plate, m.
+    anchor : tuple of float
+        Anchor-pillar axis (x, y), m.
+    anchor_radius, anchor_height : float
+        Anchor pillar, m.
+    start, target : tuple of float
+        Start and target pillar axes (x, y), m (see :meth:`configured`).
+    pillar_radius, pillar_height : float
+        Start and target pillars, m.
+    band_height : float
+        Height of the band above the base on the anchor and on a pillar at the start, m.
+    rest_length : float
+        Rest length L0 of the closed band, m.
+    stiffness : float
+        Band stiffness k, N/m: tension ``T = k (L - L0)`` for ``L > L0``.
+    max_stretch : float
+        The band snaps off the hook when ``L > max_stretch * L0``.
+    hook_radius : float
+        Radius of the tip's hook (contact sphere around the tip point), m.
+    capture_tolerance : float
+        Radial play of the capture zone beyond hook contact with the pillar, m.
+    capture_angle_deg : float
+        Half-angle of the capture zone around the pillar's far side (away from the anchor), deg.
+    hold_angle_deg : float
+        Half-angle of the cone of pull directions the hook holds, deg.
+    hold_direction : tuple of float
+        Axis of that cone in the device frame (normalised): the hook's bowl faces the anchor.
+    anchor_friction : float
+        Friction coefficient of band on anchor: the band climbs off the anchor when its strand rises more
+        steeply than this slope.
+    k_contact, b_contact : float
+        Penalty stiffness (N/m) and damping (N s/m) of pillars and base.
+    hover_height : float
+        Height of the path's start and end above the pillar tops, m.
+    low_height : float
+        Hook-centre height above the base when passing under the band, m (> hook_radius, < band_height).
+    lift_clearance : float
+        Clearance of the hook's underside above a pillar top during the lift and the carry, m.
+    hook_gap, place_gap : float
+        Radial gap between hook and pillar surface at the pick and at the place, m.
+    place_height : float
+        Height above the base at which the band is laid on the target pillar, m.
+    withdraw_back : float
+        How far the tip moves toward the anchor after leaving the band on the target, m.
+    speed : float
+        Mean speed of the scripted path (:meth:`scripted_trajectory`), m/s.
+    """
+
+    z_base: float = -0.03
+    anchor: tuple[float, float] = (-0.035, 0.0)
+    anchor_radius: float = 0.004
+    anchor_height: float = 0.015
+    start: tuple[float, float] = (0.0, 0.02)
+    target: tuple[float, float] = (0.0, -0.02)
+    pillar_radius: float = 0.004
+    pillar_height: float = 0.015
+    band_height: float = 0.005
+    rest_length: float = 0.07
+    stiffness: float = 10.0
+    max_stretch: float = 2.5
+    hook_radius: float = 0.002
+    capture_tolerance: float = 0.0015
+    capture_angle_deg: float = 45.0
+    hold_angle_deg: float = 45.0
+    hold_direction: tuple[float, float, float] = (-1.0, 0.0, 0.0)
+    anchor_friction: float = 0.6
+    k_contact: float = 400.0
+    b_contact: float = 1.0
+    hover_height: float = 0.01
+    low_height: float = 0.003
+    lift_clearance: float = 0.002
+    hook_gap: float = 0.0005
+    place_gap: float = 0.001
+    place_height: float = 0.005
+    withdraw_back: float = 0.008
+    speed: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("anchor", "start", "target"):
+            object.__setattr__(self, name, tuple(float(c) for c in getattr(self, name)))
+        h = np.asarray(self.hold_direction, dtype=float)
+        if not np.linalg.norm(h) > 0:
+            raise ValueError("RubberBandTask.hold_direction must be a non-zero vector")
+        object.__setattr__(self, "hold_direction", tuple(float(c) for c in h / np.linalg.norm(h)))
+        positive = (
+            "anchor_radius",
+            "anchor_height",
+            "pillar_radius",
+            "pillar_height",
+            "rest_length",
+            "stiffness",
+            "hook_radius",
+            "k_contact",
+            "speed",
+        )
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"RubberBandTask.{name} must be > 0, got {getattr(self, name)}")
+        if not self.max_stretch > 1:
+            raise ValueError(f"RubberBandTask.max_stretch must be > 1, got {self.max_stretch}")
+        if not self.hook_radius < self.low_height < self.band_height < self.pillar_height:
+            raise ValueError(
+                "RubberBandTask: hook_radius < low_height < band_height < pillar_height required"
+            )
+        if not 0 < self.place_height < self.pillar_height:
+            raise ValueError("RubberBandTask.place_height must lie between the base and the pillar top")
+        for name in ("start", "target"):
+            d = self._distance(getattr(self, name))
+            if d < self.anchor_radius + self.pillar_radius + 2 * self.hook_radius:
+                raise ValueError(f"RubberBandTask.{name} pillar overlaps the anchor")
+        gap = np.hypot(self.start[0] - self.target[0], self.start[1] - self.target[1])
+        if gap < 2 * (self.pillar_radius + self.hook_radius):
+            raise ValueError("RubberBandTask: start and target pillars are too close for the hook")
+
+    # --- geometry -------------------------------------------------------------------------------------------
+    def _distance(self, p: tuple[float, float]) -> float:
+        return float(np.hypot(p[0] - self.anchor[0], p[1] - self.anchor[1]))
+
+    def configured(self, config: BandConfiguration) -> RubberBandTask:
+        """This testbed with the start and target pillars in the holes of ``config``."""
+        ax, ay = self.anchor
+        s, t = HOLES[config.start], HOLES[config.target]
+        return replace(self, start=(ax + s[0], ay + s[1]), target=(ax + t[0], ay + t[1]))
+
+    @property
+    def pillar_top(self) -> float:
+        """Height of the start and target pillar tops, m."""
+        return self.z_base + self.pillar_height
+
+    def band_length_on(self, which: str) -> float:
+        """Band length (m) when it is stretched between the anchor and ``which`` ("start" or "target")."""
+        return float(
+            _k.belt_length(self._distance(getattr(self, which)), self.anchor_radius, self.pillar_radius)
+        )
+
+    def frames(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The four TP-HSMM task frames of Fig. 12a as ``(A, b)``, A (3, 3) a rotation, b (3,) in m.
+
+        In this order: at the start pillar pointing to the anchor, at the target pillar pointing to the
+        anchor, at the anchor pointing to the start pillar, at the anchor pointing to the target pillar.
+        Each frame's x axis is the horizontal direction it points in, z is up, ``y = z x x``; the origins lie
+        on the pillar axes at the band's height.
+        """
+        z = self.z_base + self.band_height
+        a = np.array([*self.anchor, z])
+        s = np.array([*self.start, z])
+        t = np.array([*self.target, z])
+        out = []
+        for origin, toward in ((s, a), (t, a), (a, s), (a, t)):
+            ex = _unit(toward - origin)
+            ez = np.array([0.0, 0.0, 1.0])
+            out.append((np.column_stack([ex, np.cross(ez, ex), ez]), origin.copy()))
+        return out
+
+    # --- what the kernel is given ---------------------------------------------------------------------------
+    def environment_array(self) -> np.ndarray:
+        """The world as a flat float64 vector for the jitted kernels, layout :data:`BAND_PARAMS`.
+
+        Returns
+        -------
+        params : ndarray, shape (len(BAND_PARAMS),)
+            kind code 1; z_base; anchor x, y, r, h; start x, y, r, h; target x, y, r, h (m); band height
+            (m); rest length (m); stiffness (N/m); max stretch (1); hook radius, capture tolerance (m);
+            capture angle, hold angle (rad); hold direction (unit, 3); anchor friction (1); contact
+            stiffness (N/m) and damping (N s/m).
+        """
+        r, h = self.pillar_radius, self.pillar_height
+        values = {
+            "kind": _k.KIND_RUBBER_BAND,
+            "z_base": self.z_base,
+            "anchor_x": self.anchor[0],
+            "anchor_y": self.anchor[1],
+            "anchor_r": self.anchor_radius,
+            "anchor_h": self.anchor_height,
+            "start_x": self.start[0],
+            "start_y": self.start[1],
+            "start_r": r,
+            "start_h": h,
+            "target_x": self.target[0],
+            "target_y": self.target[1],
+            "target_r": r,
+            "target_h": h,
+            "band_height": self.band_height,
+            "rest_length": self.rest_length,
+            "stiffness": self.stiffness,
+            "max_stretch": self.max_stretch,
+            "hook_radius": self.hook_radius,
+            "capture_tolerance": self.capture_tolerance,
+            "capture_angle": math.radians(self.capture_angle_deg),
+            "hold_angle": math.radians(self.hold_angle_deg),
+            "hold_x": self.hold_direction[0],
+            "hold_y": self.hold_direction[1],
+            "hold_z": self.hold_direction[2],
+            "anchor_friction": self.anchor_friction,
+            "k_contact": self.k_contact,
+            "b_contact": self.b_contact,
+        }
+        return np.array([values[name] for name in BAND_PARAMS], dtype=np.float64)
+
+    def initial_state(self, x_tip: np.ndarray | None = None) -> np.ndarray:
+        """Band state at the start (on the start pillar), shape (len(BAND_STATE),); tip at ``x_tip``."""
+        x0 = self.start_position() if x_tip is None else np.asarray(x_tip, dtype=float)
+        return _k.initial_state(self.environment_array(), x0)
+
+    # --- the task as the operator sees it -------------------------------------------------------------------
+    def _far_point(self, pillar: tuple[float, float], gap: float) -> np.ndarray:
+        c = np.asarray(pillar)
+        return c + _unit(c - np.asarray(self.anchor)) * (self.pillar_radius + self.hook_radius + gap)
+
+    def start_position(self) -> np.ndarray:
+        """Start (and end) of a demonstration, shape (3,): above the hook point behind the start pillar."""
+        return np.array([*self._far_point(self.start, self.hook_gap), self.pillar_top + self.hover_height])
+
+    def via_points(self) -> tuple[np.ndarray, list[str]]:
+        """The operator's path: via-points of the hook centre and a phase label per segment.
+
+        approach: from above the start pillar's far side down beside it, under the band; hook: up through the
+        band's height (the hook catches it); lift: over the pillar's top; carry: to above the target
+        pillar's far side; lower: below the target's top, the band now around the target; withdraw: around
+        the pillar (the band passes to it), toward the anchor, and up.
+
+        Returns
+        -------
+        points : ndarray, shape (N, 3)
+            Via-points, m.
+        phases : list of str, length N - 1
+            Phase of each segment (values of :data:`PHASES`).
+        """
+        zb = self.z_base
+        z_clear = self.pillar_top + self.hook_radius + self.lift_clearance
+        pick = self._far_point(self.start, self.hook_gap)
+        place = self._far_point(self.target, self.place_gap)
+        c = np.asarray(self.target)
+        radius = self.pillar_radius + self.hook_radius + self.place_gap
+        u = _unit(c - np.asarray(self.anchor))
+        z_place = zb + self.place_height
+        around1 = c + _rot(u, math.pi / 4) * radius
+        around2 = c + _rot(u, math.pi / 2) * radius
+        back = around2 - u * self.withdraw_back
+        pts = [
+            (*pick, self.pillar_top + self.hover_height),
+            (*pick, zb + self.low_height),
+            (*pick, zb + self.band_height + self.hook_radius),
+            (*pick, z_clear),
+            (*place, z_clear),
+            (*place, z_place),
+            (*around1, z_place),
+            (*around2, z_place),
+            (*back, z_place),
+            (*back, self.pillar_top + self.hover_height),
+        ]
+        phases = [
+            "approach",
+            "hook",
+            "lift",
+            "carry",
+            "lower",
+            "withdraw",
+            "withdraw",
+            "withdraw",
+            "withdraw",
+        ]
+        return np.array(pts, dtype=float), phases
+
+    def scripted_trajectory(self, dt: float = 1e-3, speed: float | None = None) -> np.ndarray:
+        """An ideal tip trajectory through :meth:`via_points` (minimum jerk per segment), shape (T, 3), m."""
+        points, _ = self.via_points()
+        return minimum_jerk_path(points, self.speed if speed is None else speed, dt)
+
+    # --- the rules ------------------------------------------------------------------------------------------
+    def replay(self, x_tip: np.ndarray, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+        """Replay a tip trajectory through the band's physics and rules.
+
+        Parameters
+        ----------
+        x_tip : array_like, shape (T, 3)
+            Hook-centre positions at period ``dt``, m; the band starts on the start pillar.
+        dt : float
+            Sample period, s (1 kHz by default, the loop's rate).
+
+        Returns
+        -------
+        forces : ndarray, shape (T, 3)
+            Force of band and contacts on the tip, N.
+        states : ndarray, shape (T, len(BAND_STATE))
+            Band state after each sample (layout :data:`BAND_STATE`).
+        """
+        x = np.ascontiguousarray(x_tip, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] < 1:
+            raise ValueError(f"RubberBandTask.replay: x_tip must have shape (T, 3), got {x.shape}")
+        params = self.environment_array()
+        forces = np.zeros((x.shape[0], 3))
+        states = np.zeros((x.shape[0], len(BAND_STATE)))
+        _k.band_replay(params, _k.initial_state(params, x[0]), x, float(dt), forces, states)
+        return forces, states
+
+    def success(self, states: np.ndarray) -> bool:
+        """The world's success rule on a replayed state sequence (T, S): it ends with the band on the target."""
+        return outcome(states)[0]
+
+    def evaluate(self, x_tip: np.ndarray, dt: float = 1e-3) -> tuple[bool, str]:
+        """Replay ``x_tip`` (T, 3) at period ``dt`` and judge it: ``(success, reason)``."""
+        return outcome(self.replay(x_tip, dt)[1])
+
+    # --- serialisation --------------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """Plain JSON-compatible dictionary of the parameters."""
+        d = asdict(self)
+        for name in ("anchor", "start", "target", "hold_direction"):
+            d[name] = list(d[name])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RubberBandTask:
+        """Inverse of :meth:`to_dict`."""
+        d = dict(d)
+        for name in ("anchor", "start", "target", "hold_direction"):
+            if name in d:
+                d[name] = tuple(d[name])
+        return cls(**d)
+
+
+def outcome(states: np.ndarray) -> tuple[bool, str]:
+    """Success and its reason from a band state sequence (T, len(BAND_STATE)) (or one state)."""
+    last = np.atleast_2d(np.asarray(states, dtype=float))[-1]
+    mode = int(last[_k.MODE])
+    if mode == ON_TARGET:
+        return True, "placed: the band is stretched between the anchor and the target pillar"
+    if mode == DROPPED:
+        return False, _k.REASONS[int(last[_k.REASON])]
+    if mode == ON_START:
+        return False, "not picked: the band is on the start pillar"
+    assert mode == ON_TIP, MODES
+    return False, "not placed: the band is still on the tip"
+
+
+def frames(
+    config: BandConfiguration, task: RubberBandTask | None = None
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The four task frames (see :meth:`RubberBandTask.frames`) of ``config`` on ``task`` (default testbed)."""
+    return (RubberBandTask() if task is None else task).configured(config).frames()
+
+
+def minimum_jerk_path(
+    points: np.ndarray, speed: float, dt: float = 1e-3, min_duration: float = 0.2
+) -> np.ndarray:
+    """Sample a path through via-points with a minimum-jerk profile on each segment.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Via-points, m.
+    speed : float
+        Mean speed on each segment, m/s; a segment lasts ``max(length / speed, min_duration)``.
+    dt : float
+        Sample period, s.
+    min_duration : float
+        Shortest segment duration, s.
+
+    Returns
+    -------
+    x : ndarray, shape (T, 3)
+        Positions at period ``dt``, starting at ``points[0]`` and ending at ``points[-1]``.
+    """
+    pts = np.asarray(points, dtype=float)
+    out = [pts[:1]]
+    for p, q in zip(pts[:-1], pts[1:], strict=True):
+        duration = max(float(np.linalg.norm(q - p)) / speed, min_duration)
+        tau = np.arange(1, int(math.ceil(duration / dt)) + 1) * dt / duration
+        tau = np.minimum(tau, 1.0)
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        out.append(p + s[:, None] * (q - p))
+    return np.concatenate(out)

@@ -133,7 +133,7 @@ REASONS = (
 
 @njit(cache=True)
 def belt_length(d: float, r1: float, r2: float) -> float:
-    """Length (m) of a taut loop around two circles of radii ``r1``, ``r2`` (m) whose centres are ``d`` apart."""
+    """Length (m) of a taut loop around two circles of radii ``r1``, ``r2`` (m), centres ``d`` apart."""
     dr = r1 - r2
     if d <= abs(dr) + 1e-12:  # one circle inside the other: the loop hugs the larger one
         d = abs(dr) + 1e-12

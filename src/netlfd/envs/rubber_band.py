@@ -416,7 +416,7 @@ class RubberBandTask:
         return forces, states
 
     def success(self, states: np.ndarray) -> bool:
-        """The world's success rule on a replayed state sequence (T, S): it ends with the band on the target."""
+        """The world's success rule on replayed states (T, S): they end with the band on the target."""
         return outcome(states)[0]
 
     def evaluate(self, x_tip: np.ndarray, dt: float = 1e-3) -> tuple[bool, str]:
@@ -458,7 +458,7 @@ def outcome(states: np.ndarray) -> tuple[bool, str]:
 def frames(
     config: BandConfiguration, task: RubberBandTask | None = None
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The four task frames (see :meth:`RubberBandTask.frames`) of ``config`` on ``task`` (default testbed)."""
+    """The four task frames (:meth:`RubberBandTask.frames`) of ``config`` on ``task`` (default testbed)."""
     return (RubberBandTask() if task is None else task).configured(config).frames()
 
 

@@ -43,6 +43,7 @@ __all__ = [
     "frames",
     "outcome",
     "minimum_jerk_path",
+    "loop_outline",
 ]
 
 #: Phases of the via-point path (one label per segment).
@@ -492,3 +493,35 @@ def minimum_jerk_path(
         s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
         out.append(p + s[:, None] * (q - p))
     return np.concatenate(out)
+
+
+def loop_outline(c1: np.ndarray, r1: float, c2: np.ndarray, r2: float, n: int = 40) -> np.ndarray:
+    """Top view of a taut closed band around two circles: the arcs it wraps and its two straight strands.
+
+    Parameters
+    ----------
+    c1, c2 : array_like, shape (2,)
+        Circle centres (x, y), m.
+    r1, r2 : float
+        Radii, m.
+    n : int
+        Points per arc.
+
+    Returns
+    -------
+    xy : ndarray, shape (2 n + 1, 2)
+        Closed polyline (first point repeated at the end), m.
+    """
+    c1 = np.asarray(c1, dtype=float)
+    c2 = np.asarray(c2, dtype=float)
+    d = float(np.linalg.norm(c2 - c1))
+    if d <= abs(r1 - r2):
+        raise ValueError("loop_outline: one circle lies inside the other")
+    u = (c2 - c1) / d
+    w = np.array([-u[1], u[0]])
+    theta = math.pi / 2 - math.asin((r1 - r2) / d)  # tangent points at +-theta from u on both circles
+    a2 = np.linspace(-theta, theta, n)
+    a1 = np.linspace(theta, 2 * math.pi - theta, n)
+    arc2 = c2 + r2 * (np.cos(a2)[:, None] * u + np.sin(a2)[:, None] * w)
+    arc1 = c1 + r1 * (np.cos(a1)[:, None] * u + np.sin(a1)[:, None] * w)
+    return np.concatenate([arc2, arc1, arc2[:1]])

@@ -1,0 +1,125 @@
+"""Figure of the rubber-band testbed (like NetLfD Fig. 12a): pillars, the four task frames, the band.
+
+Top view in the device frame (cm). The band is drawn as the taut loop around the anchor and its holder at
+the start; with ``band_states`` also the tip path (coloured by the band's mode) and the loop at each change
+of mode.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from netlfd.envs._band_kernel import MODE, MODES, ON_START, ON_TARGET, ON_TIP  # noqa: E402
+from netlfd.envs.rubber_band import BandConfiguration, RubberBandTask, loop_outline  # noqa: E402
+
+__all__ = ["plot_testbed", "band_polyline"]
+
+_MODE_COLOURS = {
+    "on_start": "tab:blue",
+    "on_tip": "tab:orange",
+    "on_target": "tab:green",
+    "dropped": "tab:red",
+}
+_FRAME_NAMES = ("start -> anchor", "target -> anchor", "anchor -> start", "anchor -> target")
+
+
+def band_polyline(task: RubberBandTask, mode: int, x_tip: np.ndarray | None = None) -> np.ndarray | None:
+    """Top view of the band in a mode, shape (M, 2) in m; None when it holds nothing (dropped).
+
+    Parameters
+    ----------
+    task : RubberBandTask
+        The configured testbed.
+    mode : int
+        Band mode code (``netlfd.envs._band_kernel.MODES``).
+    x_tip : array_like, shape (3,), optional
+        Hook-centre position, needed when the band is on the tip, m.
+    """
+    anchor = np.asarray(task.anchor)
+    if mode == ON_START:
+        return loop_outline(anchor, task.anchor_radius, np.asarray(task.start), task.pillar_radius)
+    if mode == ON_TARGET:
+        return loop_outline(anchor, task.anchor_radius, np.asarray(task.target), task.pillar_radius)
+    if mode == ON_TIP and x_tip is not None:
+        return loop_outline(anchor, task.anchor_radius, np.asarray(x_tip)[:2], task.hook_radius)
+    return None
+
+
+def plot_testbed(
+    task: RubberBandTask,
+    config: BandConfiguration | None,
+    path: str | Path,
+    band_states: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Path:
+    """Draw the testbed, its frames and the band, and write the figure.
+
+    Parameters
+    ----------
+    task : RubberBandTask
+        Testbed parameters.
+    config : BandConfiguration or None
+        Start/target holes; None keeps the pillars of ``task``.
+    path : str or Path
+        Output file (its suffix selects the format).
+    band_states : tuple of ndarray, optional
+        ``(x_tip (T, 3), states (T, len(BAND_STATE)))`` of a replay (``RubberBandTask.replay``): the tip path
+        coloured by mode and the band at each change of mode.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    task = task if config is None else task.configured(config)
+    fig, ax = plt.subplots(figsize=(6.0, 4.8))
+    cm = 100.0
+    for name, centre, radius, colour in (
+        ("anchor", task.anchor, task.anchor_radius, "0.3"),
+        ("start", task.start, task.pillar_radius, "tab:blue"),
+        ("target", task.target, task.pillar_radius, "tab:green"),
+    ):
+        ax.add_patch(plt.Circle((centre[0] * cm, centre[1] * cm), radius * cm, color=colour, alpha=0.6))
+        ax.annotate(
+            name, (centre[0] * cm, centre[1] * cm), xytext=(0, 9), textcoords="offset points", ha="center"
+        )
+    length = 1.2  # cm, arrow length of the frames' x axes
+    for (a, b), label, colour in zip(task.frames(), _FRAME_NAMES, ("C0", "C2", "C4", "C6"), strict=True):
+        ax.arrow(
+            b[0] * cm, b[1] * cm, a[0, 0] * length, a[1, 0] * length,
+            head_width=0.25, color=colour, length_includes_head=True, label=label,
+        )  # fmt: skip
+    ax.plot(*(band_polyline(task, ON_START).T * cm), color="0.5", lw=1.0, ls="--", label="band at start")
+    if band_states is not None:
+        x_tip, states = (np.asarray(a, dtype=float) for a in band_states)
+        modes = states[:, MODE].astype(int)
+        for code, name in enumerate(MODES):
+            sel = np.where(modes == code, 1.0, np.nan)
+            if np.any(modes == code):
+                ax.plot(x_tip[:, 0] * cm * sel, x_tip[:, 1] * cm * sel, color=_MODE_COLOURS[name], lw=1.2,
+                        label=f"tip, band {name.replace('_', ' ')}")  # fmt: skip
+        for i in np.flatnonzero(np.diff(modes)) + 1:
+            loop = band_polyline(task, int(modes[i]), x_tip[i])
+            if loop is not None:
+                ax.plot(*(loop.T * cm), color=_MODE_COLOURS[MODES[modes[i]]], lw=0.8, alpha=0.8)
+        loop = band_polyline(task, int(modes[-1]), x_tip[-1])
+        if loop is not None:
+            ax.plot(*(loop.T * cm), color=_MODE_COLOURS[MODES[modes[-1]]], lw=1.6, label="band at end")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (cm)")
+    ax.set_ylabel("y (cm)")
+    title = "rubber-band testbed" + ("" if config is None else f", configuration {config.name}")
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out

@@ -55,6 +55,10 @@ _WHERE = {
     "PlugParams": "plug",
     "ScrewEnv": "screw",
     "ScrewParams": "screw",
+    "BandConfiguration": "rubber_band",
+    "RubberBandTask": "rubber_band",
+    "novel_configurations": "rubber_band",
+    "training_configurations": "rubber_band",
     "TASKS": "tasks",
     "make_insertion_task": "tasks",
 }
@@ -70,6 +74,7 @@ def __getattr__(name: str):
 
 __all__ = [
     "TASKS",
+    "BandConfiguration",
     "GearEnv",
     "GearParams",
     "HumanGuide",
@@ -80,9 +85,12 @@ __all__ = [
     "Observation",
     "PlugEnv",
     "PlugParams",
+    "RubberBandTask",
     "ScrewEnv",
     "ScrewParams",
     "demonstrate",
     "make_insertion_task",
+    "novel_configurations",
     "run_script",
+    "training_configurations",
 ]

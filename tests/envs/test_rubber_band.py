@@ -1,0 +1,394 @@
+"""The rubber-band world: each rule with a scripted tip motion that obeys or breaks it, the tension against a
+hand computation, the jitted kernel against its Python source, frames, configurations and the figure."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from netlfd.envs import _band_kernel as k
+from netlfd.envs.rubber_band import (
+    BAND_PARAMS,
+    BAND_STATE,
+    HOLES,
+    PHASES,
+    BandConfiguration,
+    RubberBandTask,
+    frames,
+    minimum_jerk_path,
+    novel_configurations,
+    outcome,
+    training_configurations,
+)
+
+DT = 1e-3
+TASK = RubberBandTask()  # configuration A-D (start at hole A, target at hole D)
+
+
+def _path(task, points, speed=0.02):
+    return minimum_jerk_path(np.asarray(points, dtype=float), speed, DT)
+
+
+def _pick_points(task):
+    """hover -> under the band behind the start pillar -> up through the band -> over the top."""
+    return [tuple(p) for p in task.via_points()[0][:4]]
+
+
+def _modes(states):
+    return states[:, k.MODE].astype(int)
+
+
+def _replay(task, points, speed=0.02):
+    x = _path(task, points, speed)
+    forces, states = task.replay(x, DT)
+    return x, forces, states
+
+
+def _above(task, xy, dz=0.004):
+    return (xy[0], xy[1], task.pillar_top + task.hook_radius + dz)
+
+
+# --- picking ---
+def test_hooking_behind_the_start_pillar_and_lifting_over_its_top_picks_the_band():
+    pts = _pick_points(TASK)
+    x, _, states = _replay(TASK, pts)
+    modes = _modes(states)
+    first_on_tip = int(np.argmax(modes == k.ON_TIP))
+    assert modes[0] == k.ON_START and modes[-1] == k.ON_TIP
+    # the hook caught the band where it crossed the band's height, from below
+    zb = TASK.z_base + TASK.band_height
+    assert x[first_on_tip - 1, 2] < zb <= x[first_on_tip, 2]
+    # the start pillar stays in the loop until the hook is above its top, then is released
+    enclosed = states[:, k.ENCLOSED]
+    below = (modes == k.ON_TIP) & (x[:, 2] < TASK.pillar_top)
+    assert np.all(enclosed[below] == 0)
+    assert enclosed[-1] == -1 and x[-1, 2] > TASK.pillar_top
+    assert np.all(modes[first_on_tip:] == k.ON_TIP)
+
+
+@pytest.mark.parametrize("where", ["near side", "too far out"])
+def test_rising_through_the_band_outside_the_capture_zone_does_not_hook(where):
+    c, a = np.asarray(TASK.start), np.asarray(TASK.anchor)
+    u = (c - a) / np.linalg.norm(c - a)
+    if where == "near side":  # between anchor and pillar: the band does not wrap that side
+        xy = c - u * (TASK.pillar_radius + TASK.hook_radius + TASK.hook_gap)
+    else:  # behind the pillar, but beyond the capture tolerance
+        xy = c + u * (TASK.pillar_radius + TASK.hook_radius + TASK.capture_tolerance + 0.001)
+    zb = TASK.z_base
+    pts = [(*xy, TASK.pillar_top + 0.01), (*xy, zb + TASK.low_height), (*xy, TASK.pillar_top + 0.005)]
+    _, _, states = _replay(TASK, pts)
+    assert np.all(_modes(states) == k.ON_START)
+    assert outcome(states) == (False, "not picked: the band is on the start pillar")
+
+
+def test_coming_down_onto_the_band_from_above_does_not_hook():
+    pick = TASK.via_points()[0][1]
+    pts = [(pick[0], pick[1], TASK.pillar_top + 0.01), (pick[0], pick[1], TASK.z_base + TASK.band_height)]
+    _, _, states = _replay(TASK, pts)
+    assert np.all(_modes(states) == k.ON_START)
+
+
+def test_moving_back_toward_the_anchor_below_the_top_gives_the_band_back_to_the_pillar():
+    pts = _pick_points(TASK)[:3]  # hooked, still below the top
+    c, a = np.asarray(TASK.start), np.asarray(TASK.anchor)
+    u = (c - a) / np.linalg.norm(c - a)
+    side = c + np.array([-u[1], u[0]]) * (TASK.pillar_radius + TASK.hook_radius + 0.001)
+    pts += [(*side, pts[-1][2])]  # around the pillar's side: inside the taut loop
+    _, _, states = _replay(TASK, pts)
+    modes = _modes(states)
+    assert k.ON_TIP in modes and modes[-1] == k.ON_START
+
+
+# --- carrying ---
+def test_carrying_keeps_the_band_under_tension_and_pulls_the_tip_toward_the_anchor():
+    pts = _pick_points(TASK)
+    pts.append(_above(TASK, (TASK.start[0] + 0.005, 0.0)))
+    x, forces, states = _replay(TASK, pts)
+    carry = (_modes(states) == k.ON_TIP) & (x[:, 2] > TASK.pillar_top + TASK.hook_radius)
+    assert carry.sum() > 500
+    assert np.all(states[carry, k.TENSION] > 0.1)
+    anchor = np.array([*TASK.anchor, TASK.z_base + TASK.band_height])
+    to_anchor = anchor - x[carry]
+    cos = np.sum(forces[carry] * to_anchor, axis=1) / (
+        np.linalg.norm(forces[carry], axis=1) * np.linalg.norm(to_anchor, axis=1)
+    )
+    assert np.all(cos > 0.999)
+    assert np.all(np.linalg.norm(forces[carry], axis=1) < TASK.stiffness * TASK.rest_length * 3)
+
+
+def test_tension_and_force_from_a_known_geometry_match_a_hand_computation():
+    params = TASK.environment_array()
+    za = TASK.z_base + TASK.band_height
+    x = np.array([TASK.anchor[0] + 0.04, TASK.anchor[1] + 0.03, za])  # 50 mm from the anchor's band point
+    state = np.array([k.ON_TIP, -1.0, 0.0, x[2], 0.0, 0.0, 0.0])
+    f, new = k.band_step(params, state, x, np.zeros(3), DT)
+    # open belt around r_a = 4 mm and r_h = 2 mm, d = 50 mm, by hand:
+    # L = 2 sqrt(50^2 - 2^2) + pi (4 + 2) + 2 * 2 * asin(2 / 50) mm
+    length = (2 * math.sqrt(2500.0 - 4.0) + 6.0 * math.pi + 4.0 * math.asin(0.04)) * 1e-3
+    assert new[k.LENGTH] == pytest.approx(length, rel=1e-12)
+    tension = 10.0 * (length - 0.07)  # k = 10 N/m, L0 = 70 mm
+    assert new[k.TENSION] == pytest.approx(tension, rel=1e-12)
+    # both strands pull toward the anchor, each at the angle beta = asin(2 / 50) to the centre line
+    expected = 2 * tension * math.sqrt(1 - 0.04**2) * np.array([-0.8, -0.6, 0.0])
+    np.testing.assert_allclose(f, expected, rtol=1e-12, atol=1e-15)
+    assert new[k.MODE] == k.ON_TIP
+
+
+def test_band_force_is_minus_the_gradient_of_the_band_energy():
+    params = TASK.environment_array()
+    x = np.array([0.01, 0.012, TASK.z_base + 0.017])
+
+    def energy(p):
+        st = np.array([k.ON_TIP, -1.0, 0.0, p[2], 0.0, 0.0, 0.0])
+        _, new = k.band_step(params, st, p, np.zeros(3), DT)
+        return 0.5 * TASK.stiffness * (new[k.LENGTH] - TASK.rest_length) ** 2
+
+    f, _ = k.band_step(params, np.array([k.ON_TIP, -1.0, 0.0, x[2], 0, 0, 0]), x, np.zeros(3), DT)
+    h = 1e-7
+    grad = np.array([(energy(x + h * e) - energy(x - h * e)) / (2 * h) for e in np.eye(3)])
+    np.testing.assert_allclose(f, -grad, rtol=1e-6)
+
+
+# --- failures while on the tip ---
+def test_pulling_too_far_from_the_anchor_overstretches_the_band():
+    pts = _pick_points(TASK)
+    far = (TASK.anchor[0] + 0.085, TASK.anchor[1] + 0.02)  # 2 d + 6 pi mm > 2.5 L0 = 175 mm
+    pts.append(_above(TASK, far))
+    x, forces, states = _replay(TASK, pts)
+    assert outcome(states) == (False, k.REASONS[k.REASON_OVERSTRETCH])
+    drop = int(np.argmax(_modes(states) == k.DROPPED))
+    assert states[drop - 1, k.LENGTH] <= TASK.max_stretch * TASK.rest_length
+    # after the drop the tip feels no band, only contact (none up here)
+    np.testing.assert_array_equal(forces[drop:], 0.0)
+
+
+def test_moving_the_tip_toward_the_anchor_lets_the_slack_band_fall_out_of_the_hook():
+    pts = _pick_points(TASK)
+    a = np.asarray(TASK.anchor)
+    ahead = (a[0] + 0.045, a[1])  # straight in front of the anchor, no pillar in between
+    z_band = TASK.z_base + TASK.band_height
+    pts += [_above(TASK, ahead), (*ahead, z_band), (a[0] + 0.012, a[1], z_band)]
+    _, _, states = _replay(TASK, pts)
+    assert outcome(states) == (False, k.REASONS[k.REASON_SLACK])
+    drop = int(np.argmax(_modes(states) == k.DROPPED))
+    assert states[drop - 1, k.LENGTH] == pytest.approx(TASK.rest_length, abs=2e-4)
+
+
+def test_pulling_sideways_out_of_the_hooks_cone_slides_the_band_off_the_tip():
+    pts = _pick_points(TASK)
+    a = np.asarray(TASK.anchor)
+    pts.append(_above(TASK, (a[0] + 0.02, a[1] + 0.035)))  # pull 60 deg off the hook's axis
+    x, _, states = _replay(TASK, pts)
+    assert outcome(states) == (False, k.REASONS[k.REASON_HOOK])
+    drop = int(np.argmax(_modes(states) == k.DROPPED))
+    w = np.array([*a, TASK.z_base + TASK.band_height]) - x[drop]
+    angle = math.degrees(math.acos(-w[0] / np.linalg.norm(w)))
+    assert angle == pytest.approx(TASK.hold_angle_deg, abs=0.5)
+
+
+def test_lifting_the_tip_too_high_pulls_the_band_over_the_anchor_pillar():
+    task = TASK.configured(BandConfiguration("C", "E"))  # start straight in front of the anchor
+    pts = _pick_points(task)
+    pts.append((pts[-1][0], pts[-1][1], task.pillar_top + 0.03))
+    x, _, states = _replay(task, pts)
+    assert outcome(states) == (False, k.REASONS[k.REASON_ANCHOR])
+    drop = int(np.argmax(_modes(states) == k.DROPPED))
+    za = task.z_base + task.band_height
+    dxy = math.hypot(x[drop, 0] - task.anchor[0], x[drop, 1] - task.anchor[1])
+    assert (x[drop, 2] - za) / dxy == pytest.approx(task.anchor_friction, abs=0.01)
+    # lifting only to the carry height keeps the band
+    _, _, ok = _replay(task, _pick_points(task))
+    assert _modes(ok)[-1] == k.ON_TIP
+
+
+# --- placing ---
+def test_lowering_behind_the_target_and_withdrawing_around_it_places_the_band():
+    x = TASK.scripted_trajectory()
+    forces, states = TASK.replay(x, DT)
+    modes = _modes(states)
+    assert outcome(states)[0] and TASK.success(states)
+    # the band went start -> tip -> target, each once
+    changes = modes[np.r_[0, np.flatnonzero(np.diff(modes)) + 1]]
+    assert list(changes) == [k.ON_START, k.ON_TIP, k.ON_TARGET]
+    placed = int(np.argmax(modes == k.ON_TARGET))
+    assert x[placed, 2] < TASK.pillar_top  # laid on the pillar below its top
+    assert states[-1, k.TENSION] == pytest.approx(TASK.stiffness * (TASK.band_length_on("target") - 0.07))
+    # the pillar, not the tip, holds the band once placed: no band force at the end
+    assert np.linalg.norm(forces[-1]) == 0.0
+
+
+def test_lowering_in_front_of_the_target_does_not_place_the_band():
+    points, _ = TASK.via_points()
+    c, a = np.asarray(TASK.target), np.asarray(TASK.anchor)
+    u = (c - a) / np.linalg.norm(c - a)
+    front = c - u * (TASK.pillar_radius + TASK.hook_radius + 0.001)  # between anchor and target
+    z_low = TASK.z_base + TASK.place_height
+    pts = [tuple(p) for p in points[:4]] + [_above(TASK, front), (*front, z_low), _above(TASK, front)]
+    _, _, states = _replay(TASK, pts)
+    assert outcome(states) == (False, "not placed: the band is still on the tip")
+
+
+def test_withdrawing_straight_up_from_behind_the_target_lifts_the_band_off_again():
+    points, _ = TASK.via_points()
+    pts = [tuple(p) for p in points[:6]]  # up to lowered behind the target
+    pts.append((pts[-1][0], pts[-1][1], TASK.pillar_top + 0.006))
+    _, _, states = _replay(TASK, pts)
+    enclosed = states[:, k.ENCLOSED]
+    assert np.any(enclosed == 1)  # the target was in the loop while below its top ...
+    assert enclosed[-1] == -1 and outcome(states) == (False, "not placed: the band is still on the tip")
+
+
+# --- contact ---
+def test_pillar_and_base_contact_is_a_stiff_damped_penalty():
+    params = TASK.environment_array()
+    dropped = np.array([k.DROPPED, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # no band force
+    c = np.asarray(TASK.target)
+    side = TASK.pillar_radius + TASK.hook_radius - 0.001  # 1 mm into the pillar's side, +x of its axis
+    x = np.array([c[0] + side, c[1], TASK.z_base + 0.01])
+    f, _ = k.band_step(params, dropped, x, np.zeros(3), DT)
+    np.testing.assert_allclose(f, [400.0 * 0.001, 0.0, 0.0], atol=1e-12)
+    f, _ = k.band_step(params, dropped, x, np.array([-0.1, 0.0, 0.0]), DT)  # moving in at 0.1 m/s
+    np.testing.assert_allclose(f, [0.4 + 1.0 * 0.1, 0.0, 0.0], atol=1e-12)
+    top = np.array([c[0], c[1], TASK.pillar_top + TASK.hook_radius - 0.0005])  # on the top face
+    f, _ = k.band_step(params, dropped, top, np.zeros(3), DT)
+    np.testing.assert_allclose(f, [0.0, 0.0, 0.2], atol=1e-12)
+    base = np.array([0.03, 0.03, TASK.z_base + TASK.hook_radius - 0.002])
+    f, _ = k.band_step(params, dropped, base, np.zeros(3), DT)
+    np.testing.assert_allclose(f, [0.0, 0.0, 0.8], atol=1e-12)
+    free = np.array([0.03, 0.03, TASK.z_base + 0.01])
+    f, _ = k.band_step(params, dropped, free, np.zeros(3), DT)
+    np.testing.assert_array_equal(f, 0.0)
+
+
+# --- kernel ---
+def test_jitted_kernel_equals_its_python_source_tick_by_tick():
+    params = TASK.environment_array()
+    x = TASK.scripted_trajectory()[::4]
+    dt = 4 * DT
+    st_jit = TASK.initial_state(x[0])
+    st_py = st_jit.copy()
+    f_jit, f_py, v = np.zeros(3), np.zeros(3), np.zeros(3)
+    seen = set()
+    for t in range(len(x)):
+        if t:
+            v = (x[t] - x[t - 1]) / dt
+        k.band_update(params, st_jit, x[t], v, dt, f_jit)
+        k.band_update.py_func(params, st_py, x[t], v, dt, f_py)
+        np.testing.assert_array_equal(f_jit, f_py)
+        np.testing.assert_array_equal(st_jit, st_py)
+        seen.add(int(st_jit[k.MODE]))
+    assert seen == {k.ON_START, k.ON_TIP, k.ON_TARGET}
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        d, r1, r2 = rng.uniform(0.0, 0.1), rng.uniform(0.001, 0.01), rng.uniform(0.001, 0.01)
+        assert k.belt_length(d, r1, r2) == k.belt_length.py_func(d, r1, r2)
+        p, vv = rng.normal(0, 0.01, 3), rng.normal(0, 0.1, 3)
+        a, b = np.zeros(3), np.zeros(3)
+        k._contact(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 400.0, 1.0, p, vv, a)
+        k._contact.py_func(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 400.0, 1.0, p, vv, b)
+        np.testing.assert_array_equal(a, b)
+    f1, s1 = k.band_step(params, st_jit, x[0], v, dt)
+    f2, s2 = k.band_step.py_func(params, st_jit, x[0], v, dt)
+    np.testing.assert_array_equal(f1, f2)
+    np.testing.assert_array_equal(s1, s2)
+
+
+def test_replay_equals_stepping_the_kernel():
+    x = TASK.scripted_trajectory()[:3000]
+    forces, states = TASK.replay(x, DT)
+    params = TASK.environment_array()
+    st = TASK.initial_state(x[0])
+    v = np.zeros(3)
+    for t in range(len(x)):
+        if t:
+            v = (x[t] - x[t - 1]) / DT
+        f, st = k.band_step(params, st, x[t], v, DT)
+        if t in (0, 1500, 2999):
+            np.testing.assert_array_equal(f, forces[t])
+            np.testing.assert_array_equal(st, states[t])
+
+
+def test_belt_length_of_equal_radii_is_twice_the_distance_plus_the_circumference():
+    assert k.belt_length(0.05, 0.004, 0.004) == pytest.approx(0.1 + 2 * math.pi * 0.004, rel=1e-14)
+
+
+# --- task, configurations, frames ---
+@pytest.mark.parametrize("config", training_configurations() + novel_configurations(), ids=lambda c: c.name)
+def test_the_ideal_pick_carry_place_trajectory_succeeds(config):
+    task = TASK.configured(config)
+    ok, reason = task.evaluate(task.scripted_trajectory())
+    assert ok, reason
+    assert task.band_length_on("start") > task.rest_length  # the band starts stretched
+    # the pull stays renderable on a Touch (3.3 N)
+    forces, _ = task.replay(task.scripted_trajectory())
+    assert np.linalg.norm(forces, axis=1).max() < 3.3
+
+
+def test_novel_configurations_start_or_end_where_no_demonstration_went():
+    demonstrated = {h for c in training_configurations() for h in (c.start, c.target)}
+    assert len(training_configurations()) == 4
+    for c in novel_configurations():
+        assert (c.start in demonstrated) != (c.target in demonstrated)
+    anchor_dist = [math.hypot(*HOLES[h]) for h in HOLES]
+    assert 0.03 <= min(anchor_dist) and max(anchor_dist) <= 0.06
+
+
+@pytest.mark.parametrize("config", [training_configurations()[0], novel_configurations()[1]], ids=str)
+def test_frames_are_rotations_pointing_where_stated(config):
+    task = TASK.configured(config)
+    fr = frames(config, TASK)
+    assert len(fr) == 4
+    za = task.z_base + task.band_height
+    a, s, t = (np.array([*p, za]) for p in (task.anchor, task.start, task.target))
+    for (rot, origin), (o, toward) in zip(fr, ((s, a), (t, a), (a, s), (a, t)), strict=True):
+        np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
+        assert np.linalg.det(rot) == pytest.approx(1.0)
+        np.testing.assert_allclose(origin, o)
+        np.testing.assert_allclose(rot[:, 0], (toward - o) / np.linalg.norm(toward - o), atol=1e-12)
+        np.testing.assert_allclose(rot[:, 2], [0, 0, 1])
+
+
+def test_via_points_follow_the_phases_of_the_task():
+    points, phases = TASK.via_points()
+    assert points.shape == (len(phases) + 1, 3)
+    assert [p for i, p in enumerate(phases) if i == 0 or p != phases[i - 1]] == list(PHASES)
+    np.testing.assert_allclose(points[0], TASK.start_position())
+    assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) > 0)
+    # the path stays in a Touch workspace (radius 75 mm around the device-frame origin)
+    assert np.linalg.norm(points, axis=1).max() < 0.075
+
+
+def test_environment_array_follows_its_documented_layout():
+    p = TASK.environment_array()
+    assert p.dtype == np.float64 and p.shape == (len(BAND_PARAMS),)
+    named = dict(zip(BAND_PARAMS, p, strict=True))
+    assert named["kind"] == k.KIND_RUBBER_BAND
+    assert named["start_x"] == TASK.start[0] and named["target_y"] == TASK.target[1]
+    assert named["capture_angle"] == pytest.approx(math.pi / 4)
+    assert named["k_contact"] == 400.0 and named["rest_length"] == TASK.rest_length
+    assert len(TASK.initial_state()) == len(BAND_STATE)
+
+
+def test_task_round_trips_through_json_and_rejects_bad_parameters():
+    task = TASK.configured(BandConfiguration("F", "A"))
+    again = RubberBandTask.from_dict(json.loads(json.dumps(task.to_dict())))
+    assert again == task
+    with pytest.raises(ValueError, match="stiffness"):
+        RubberBandTask(stiffness=0.0)
+    with pytest.raises(ValueError, match="low_height"):
+        RubberBandTask(low_height=0.001)
+    with pytest.raises(ValueError, match="unknown hole"):
+        BandConfiguration("A", "Z")
+
+
+def test_the_testbed_figure_is_written(tmp_path):
+    from netlfd.plots.rubber_band import plot_testbed
+
+    config = novel_configurations()[0]
+    task = TASK.configured(config)
+    x = task.scripted_trajectory()
+    _, states = task.replay(x)
+    out = plot_testbed(TASK, config, tmp_path / "testbed.png", band_states=(x, states))
+    assert out.exists() and out.stat().st_size > 10_000
+    assert plot_testbed(TASK, None, tmp_path / "plain.png").exists()

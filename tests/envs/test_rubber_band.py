@@ -392,3 +392,21 @@ def test_the_testbed_figure_is_written(tmp_path):
     out = plot_testbed(TASK, config, tmp_path / "testbed.png", band_states=(x, states))
     assert out.exists() and out.stat().st_size > 10_000
     assert plot_testbed(TASK, None, tmp_path / "plain.png").exists()
+
+
+def test_carrying_low_past_the_target_wraps_the_band_around_it_and_it_can_be_placed():
+    points, _ = TASK.via_points()
+    c, a = np.asarray(TASK.target), np.asarray(TASK.anchor)
+    u = (c - a) / np.linalg.norm(c - a)
+    w = np.array([-u[1], u[0]])
+    z_low = TASK.z_base + TASK.place_height
+    beside = c + u * 0.007 + w * 0.012  # behind the target and off to its side: the strands miss it
+    behind = c + u * 0.007
+    pts = [tuple(p) for p in points[:4]] + [_above(TASK, beside), (*beside, z_low)]
+    _, _, states = _replay(TASK, pts)
+    assert np.all(states[:, k.ENCLOSED] != 1) and _modes(states)[-1] == k.ON_TIP
+    pts.append((*behind, z_low))  # sweep the strands sideways onto the pillar, below its top
+    pts += [tuple(p) for p in points[6:]]  # then withdraw around it
+    _, _, states = _replay(TASK, pts)
+    assert np.any(states[:, k.ENCLOSED] == 1)
+    assert outcome(states)[0]

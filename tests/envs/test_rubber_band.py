@@ -320,9 +320,12 @@ def test_the_ideal_pick_carry_place_trajectory_succeeds(config):
     ok, reason = task.evaluate(task.scripted_trajectory())
     assert ok, reason
     assert task.band_length_on("start") > task.rest_length  # the band starts stretched
-    # the pull stays renderable on a Touch (3.3 N)
-    forces, _ = task.replay(task.scripted_trajectory())
+    # the pull stays renderable on a Touch (3.3 N); the band's own pull is the documented 0.7-1.6 N
+    forces, states = task.replay(task.scripted_trajectory())
     assert np.linalg.norm(forces, axis=1).max() < 3.3
+    on_tip = _modes(states) == k.ON_TIP
+    pull = 2 * states[on_tip, k.TENSION]
+    assert 0.7 <= pull.min() and pull.max() <= 1.6
 
 
 def test_novel_configurations_start_or_end_where_no_demonstration_went():

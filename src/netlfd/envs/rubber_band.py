@@ -15,9 +15,9 @@ operator's via-points, and the replay of a tip trajectory through the rules.
 Every number is a **[P]** engineering choice (the paper gives no dimensions). Scale: pillars of radius 4 mm
 and height 15 mm; pillar holes 40-56 mm from the anchor. Band: the notes of the specification propose
 ``L0 = 40 mm``, ``k = 40 N/m``; around two pillars 30-60 mm apart a closed loop is 85-145 mm long, which
-would give 2 T = 3.6-8 N on the tip (beyond the Touch's 3.3 N) and over-stretch at 2.5 L0 = 100 mm before
+would give 2 T = 3.6-8.4 N on the tip (beyond the Touch's 3.3 N) and over-stretch at 2.5 L0 = 100 mm before
 the far pillars are reached. The defaults here, ``L0 = 70 mm``, ``k = 10 N/m``, break at 2.5 L0 = 175 mm
-and keep the pull on the tip at 0.4-1.6 N over the configurations, so that every configuration starts
+and keep the pull on the tip at 0.7-1.6 N over the configurations, so that every configuration starts
 stretched and stays renderable. Contact: 400 N/m (the CHAI3D Touch limit), 1 N s/m, as the letter's surface.
 """
 

@@ -51,6 +51,38 @@ def band_polyline(task: RubberBandTask, mode: int, x_tip: np.ndarray | None = No
     return None
 
 
+def _side_view(ax, task: RubberBandTask, band_states) -> None:
+    """Heights against horizontal distance from the anchor axis: pillars, band height, tip path."""
+    cm = 100.0
+    anchor = np.asarray(task.anchor)
+    for centre, radius, height, colour in (
+        (task.anchor, task.anchor_radius, task.anchor_height, "0.3"),
+        (task.start, task.pillar_radius, task.pillar_height, "tab:blue"),
+        (task.target, task.pillar_radius, task.pillar_height, "tab:green"),
+    ):
+        d = float(np.linalg.norm(np.asarray(centre) - anchor))
+        ax.add_patch(
+            plt.Rectangle(
+                ((d - radius) * cm, task.z_base * cm), 2 * radius * cm, height * cm, color=colour, alpha=0.6
+            )
+        )
+    ax.axhline(task.z_base * cm, color="0.2", lw=1.0)
+    ax.axhline((task.z_base + task.band_height) * cm, color="0.6", lw=0.8, ls=":", label="band height")
+    if band_states is not None:
+        x_tip, states = (np.asarray(a, dtype=float) for a in band_states)
+        dist = np.linalg.norm(x_tip[:, :2] - anchor, axis=1)
+        modes = states[:, MODE].astype(int)
+        for code, name in enumerate(MODES):
+            if np.any(modes == code):
+                sel = np.where(modes == code, 1.0, np.nan)
+                ax.plot(dist * cm * sel, x_tip[:, 2] * cm * sel, color=_MODE_COLOURS[name], lw=1.2)
+    ax.set_xlabel("distance from the anchor axis (cm)")
+    ax.set_ylabel("z (cm)")
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+
+
 def plot_testbed(
     task: RubberBandTask,
     config: BandConfiguration | None,
@@ -77,8 +109,9 @@ def plot_testbed(
         The written file.
     """
     task = task if config is None else task.configured(config)
-    fig, ax = plt.subplots(figsize=(6.0, 4.8))
+    fig, (ax, side) = plt.subplots(1, 2, figsize=(10.0, 4.8), gridspec_kw={"width_ratios": (1.4, 1.0)})
     cm = 100.0
+    _side_view(side, task, band_states)
     for name, centre, radius, colour in (
         ("anchor", task.anchor, task.anchor_radius, "0.3"),
         ("start", task.start, task.pillar_radius, "tab:blue"),
@@ -115,7 +148,9 @@ def plot_testbed(
     ax.set_ylabel("y (cm)")
     title = "rubber-band testbed" + ("" if config is None else f", configuration {config.name}")
     ax.set_title(title)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    # the side view is short (equal aspect): its column has room for the top view's legend below it
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="lower right", ncol=2)
+    side.set_title("side view (distance from the anchor)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     out = Path(path)

@@ -46,6 +46,15 @@ ON_TIP (the band on the hook):
 DROPPED: absorbing; only contact forces remain.
 
 A demonstration succeeds when it ends in ON_TARGET (the band stretched between anchor and target pillar).
+
+Calling it from a 1 kHz loop
+----------------------------
+Hold ``params = task.environment_array()`` and ``state = initial_state(params, x0)``; each follower tick,
+``band_update(params, state, x_f, v_f, dt, f_env)`` (in place, no allocation) gives the environment force
+to add to the controller force before saturation, and ``state[MODE]``, ``state[TENSION]`` are what the
+operator sees (the band on the video, its pull on the displayed force). This module imports nothing of
+:mod:`netlfd`, so it can move as it is next to the loop's kernel (``netlfd.teleop`` must not import
+``netlfd.envs``), which also keeps numba's cache correct.
 """
 
 from __future__ import annotations

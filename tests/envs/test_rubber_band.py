@@ -337,7 +337,9 @@ def test_novel_configurations_start_or_end_where_no_demonstration_went():
     assert 0.03 <= min(anchor_dist) and max(anchor_dist) <= 0.06
 
 
-@pytest.mark.parametrize("config", [training_configurations()[0], novel_configurations()[1]], ids=str)
+@pytest.mark.parametrize(
+    "config", [training_configurations()[0], novel_configurations()[1]], ids=lambda c: c.name
+)
 def test_frames_are_rotations_pointing_where_stated(config):
     task = TASK.configured(config)
     fr = frames(config, TASK)
@@ -413,3 +415,38 @@ def test_carrying_low_past_the_target_wraps_the_band_around_it_and_it_can_be_pla
     _, _, states = _replay(TASK, pts)
     assert np.any(states[:, k.ENCLOSED] == 1)
     assert outcome(states)[0]
+
+
+def _follow(task, x_ref, dt=DT):
+    """A Touch-like follower (point mass, viscous damping, 3.3 N saturation) under the loop's PD gains,
+    tracking ``x_ref`` while the band and the pillars act on it (semi-implicit Euler at 1 kHz)."""
+    from netlfd.teleop.config import ControllerParams, DeviceParams
+
+    dev, ctl = DeviceParams(), ControllerParams()
+    params = task.environment_array()
+    state = k.initial_state(params, x_ref[0])
+    x, v, f = x_ref[0].copy(), np.zeros(3), np.zeros(3)
+    v_ref = np.gradient(x_ref, dt, axis=0)
+    xs, states = np.empty_like(x_ref), np.empty((len(x_ref), len(BAND_STATE)))
+    for t in range(len(x_ref)):
+        k.band_update(params, state, x, v, dt, f)
+        total = ctl.kp * (x_ref[t] - x) + ctl.kd * (v_ref[t] - v) + f
+        total *= min(1.0, dev.f_max / max(np.linalg.norm(total), 1e-12))
+        v += dt * (total - dev.damping * v) / dev.mass
+        x = x + dt * v
+        xs[t], states[t] = x, state
+    return xs, states
+
+
+@pytest.mark.parametrize(
+    "config", [training_configurations()[1], novel_configurations()[1]], ids=lambda c: c.name
+)
+def test_the_band_acting_back_on_a_pd_tracked_follower_still_lets_the_ideal_path_succeed(config):
+    task = TASK.configured(config)
+    x_ref = task.scripted_trajectory()
+    xs, states = _follow(task, x_ref)
+    assert outcome(states)[0], outcome(states)[1]
+    # the band's pull visibly deflects the follower toward the anchor (F / kp, a few mm) while carried
+    carry = _modes(states) == k.ON_TIP
+    lag = np.linalg.norm(xs[carry] - x_ref[carry], axis=1)
+    assert 0.002 < np.median(lag) < 0.008

@@ -49,3 +49,18 @@ def test_teleop_imports_nothing_of_learning():
     code = "import sys, netlfd.teleop\nprint([m for m in sys.modules if m.startswith('netlfd.models')])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_missing_output_folders_are_refused_before_any_work(tmp_path):
+    missing = tmp_path / "nowhere"
+    res = runner.invoke(app, ["teleop", "simulate", "--out", str(missing / "x.h5")], terminal_width=200)
+    assert res.exit_code == 2 and "does not exist" in res.output and "Traceback" not in res.output
+    res = runner.invoke(app, ["teleop", "simulate", "--seed", "-1", "--out", str(tmp_path / "x.h5")])
+    assert res.exit_code == 2 and "seed" in res.output
+    res = runner.invoke(
+        app,
+        ["teleop", "weights", str(tmp_path / "a.h5"), "--csv", str(missing / "w.csv")],
+        terminal_width=200,
+    )
+    assert res.exit_code == 2 and "does not exist" in res.output
+    assert not missing.exists()

@@ -35,27 +35,24 @@ def simulate_cmd(
 
     for path, option in ((out, "--out"), (png, "--png")):
         if path is not None and not path.parent.is_dir():
-            raise typer.BadParameter(f"the folder {path.parent} does not exist", param_hint=option)
-    try:
-        if profile == "constant":
-            d = delay
-        elif profile == "sine":
-            base = SinusoidalDelay.netlfd(demo)
-            d = SinusoidalDelay(delay, base.amplitude, base.period, base.phase)
-        else:
-            raise ValueError(f"--profile must be 'constant' or 'sine', got {profile!r}")
-        rec = simulate(
-            WritingTask(),
-            participant=participant,
-            delay=d,
-            belief=belief,
-            seed=seed,
-            deadband=DeadbandConfig(dbp=dbp),
-            passivity=PassivityConfig(mode=passivity),
-            label=f"p{participant}-{profile}{delay:g}-j{demo}-s{seed}",
-        )
-    except ValueError as err:
-        raise typer.BadParameter(str(err)) from err
+            raise ValueError(f"{option}: the folder {path.parent} does not exist")
+    if profile == "constant":
+        d = delay
+    elif profile == "sine":
+        base = SinusoidalDelay.netlfd(demo)
+        d = SinusoidalDelay(delay, base.amplitude, base.period, base.phase)
+    else:
+        raise ValueError(f"--profile must be 'constant' or 'sine', got {profile!r}")
+    rec = simulate(
+        WritingTask(),
+        participant=participant,
+        delay=d,
+        belief=belief,
+        seed=seed,
+        deadband=DeadbandConfig(dbp=dbp),
+        passivity=PassivityConfig(mode=passivity),
+        label=f"p{participant}-{profile}{delay:g}-j{demo}-s{seed}",
+    )
     save_recording(out, rec)
     fig = plot_recording(rec, png if png is not None else out.with_suffix(".png"))
     rates = rec.packet_rates()
@@ -82,13 +79,10 @@ def weights_cmd(
     from netlfd.quality.weights import METRIC_TITLES
 
     if csv is not None and not csv.parent.is_dir():
-        raise typer.BadParameter(f"the folder {csv.parent} does not exist", param_hint="--csv")
-    try:
-        recs = [r for f in files for r in load_recordings(f)]
-        block_s: float | None | str = "auto" if block == "auto" else None if block == "none" else float(block)
-        wt = weight_table(recs, block_s, alignment=alignment)
-    except (ValueError, FileNotFoundError) as err:
-        raise typer.BadParameter(str(err)) from err
+        raise ValueError(f"--csv: the folder {csv.parent} does not exist")
+    recs = [r for f in files for r in load_recordings(f)]
+    block_s: float | None | str = "auto" if block == "auto" else None if block == "none" else float(block)
+    wt = weight_table(recs, block_s, alignment=alignment)
     kind = "per demonstration" if wt.block_s is None else f"block mean of {wt.block_s:g} s blocks"
     table = Table(title=f"Demonstration weights ({kind})")
     table.add_column("Demo")
@@ -115,11 +109,7 @@ def population_cmd(
     from netlfd.studies.population import PopulationConfig, run_population
 
     cfg = PopulationConfig(participants=participants, seed=seed, spread=spread)
-    try:
-        cfg.check()
-        report = run_population(cfg, out, workers=workers, scheduler=scheduler)
-    except ValueError as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from err
+    cfg.check()
+    report = run_population(cfg, out, workers=workers, scheduler=scheduler)
     typer.echo(report.read_text())
     typer.echo(f"results written to {Path(out).resolve()}")

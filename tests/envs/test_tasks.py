@@ -30,13 +30,16 @@ def test_demonstration_succeeds_and_is_recorded_in_the_bottleneck_frame(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_scripted_demonstrator_succeeds_at_evaluation_poses(name):
-    for pose in (0, 7):
+    # A person misses now and then and repeats (demonstrate keeps only successes): 3 of 4 must succeed.
+    wins = 0
+    for pose in (0, 7, 11, 12):
         env = make_insertion_task(name, pose_seed=pose)
         env.reset()
         run_script(env, env.demo_script(HumanGuide(env, np.random.default_rng(pose))))
-        assert env.success(), f"{name} pose {pose}"
-        assert env.time < env.time_limit_s
+        wins += env.success()
+        assert env.time <= env.time_limit_s + 1e-9
         assert all(np.isfinite(v) for v in env.progress().values())
+    assert wins >= 3, f"{name}: {wins} of 4"
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -119,8 +122,50 @@ def test_demonstrations_vary_like_a_person():
     # Different spline phases: the demonstrations end at different tool angles.
     assert np.std([d[-1, 5] for d in demos]) > np.deg2rad(2.0)
     # The same demonstrator seed gives the same demonstrations.
-    again = demonstrate("gear", n_demos=1, seed=2)[0]
-    np.testing.assert_array_equal(again, demos[0])
+    again = demonstrate("gear", n_demos=3, seed=2)
+    for a, b in zip(again, demos, strict=True):
+        np.testing.assert_array_equal(a, b)
+    # The hand wobbles sideways and tilts by millimetres and degrees, as a person's does.
+    lateral = max(np.abs(d[:, :2]).max() for d in demos)
+    tilt = max(np.abs(d[:, 3:5]).max() for d in demos)
+    assert 0.002 < lateral < 0.02 and np.deg2rad(0.5) < tilt < np.deg2rad(6.0)
+
+
+def test_each_random_purpose_has_its_own_stream():
+    from netlfd.envs import GearParams
+
+    a = make_insertion_task("gear", pose_seed=4)
+    b = make_insertion_task("gear", pose_seed=4, params=GearParams(bottleneck_pos_std=0.003))
+    # A different coarse-stage error model moves the bottleneck, not the object or its phase.
+    np.testing.assert_array_equal(a.object_base_pose, b.object_base_pose)
+    assert a.phase == b.phase
+    assert not np.allclose(a.bottleneck_pose, b.bottleneck_pose)
+    # Setting the variation leaves the pose and the bottleneck error unchanged.
+    c = make_insertion_task("gear", pose_seed=4, variation=1.0)
+    np.testing.assert_array_equal(a.bottleneck_pose, c.bottleneck_pose)
+    assert c.phase == pytest.approx(np.deg2rad(45.0))
+    with pytest.raises(ValueError, match="variation"):
+        make_insertion_task("gear", pose_seed=4, variation=1.5)
+
+
+def test_demonstrations_cover_the_variation_in_strata():
+    import netlfd.envs.demonstrator as dem
+
+    seen = []
+    real = dem.run_script
+
+    def spy(env, script):
+        seen.append(env.variation)
+        return real(env, script)
+
+    dem.run_script = spy
+    try:
+        demonstrate("gear", n_demos=4, seed=5)
+    finally:
+        dem.run_script = real
+    # One demonstration per quarter of the phase period (attempts that failed were repeated in their stratum).
+    strata = sorted({int(np.floor((u + 1.0) / 2.0 * 4)) for u in seen})
+    assert strata == [0, 1, 2, 3]
 
 
 @pytest.mark.parametrize("name", ["plug", "key"])

@@ -6,16 +6,18 @@ parameters with capsule collisions; a wrist force/torque sensor; the 1 kHz Carte
 parameter dataclass extending :class:`InsertionParams`:
 
 - ``"plug"`` (:class:`PlugParams`): two pins into a movable socket with spring contacts (~15-20 N to push).
-- ``"gear"`` (:class:`GearParams`): a gear onto a splined shaft; random spline phase, turn to align; fixed.
+- ``"gear"`` (:class:`GearParams`): a gear onto a splined shaft; spline phase uniform over its period, turn
+  to align; fixed.
 - ``"key"`` (:class:`KeyParams`): a key into a slot at a random angle (align, push in), then a 90 deg turn of
-  the core (counter-clockwise seen from above); movable lock.
+  the core (counter-clockwise seen from above), counted as turned at 80 deg; movable lock.
 - ``"screw"`` (:class:`ScrewParams`): a cross-slotted screw on a coupled screw joint; press and turn clockwise
-  (a quarter turn, 2 mm); fixed.
+  (3.5 mm, 158 deg: two strokes); fixed.
 
-``make_insertion_task(name, pose_seed=None, params=None) -> InsertionEnv``
+``make_insertion_task(name, pose_seed=None, params=None, variation=None) -> InsertionEnv``
     ``pose_seed`` draws the object pose (position and yaw on the table), the task's variation (phase, slot
-    angle) and the coarse-stage bottleneck error; ``None`` is the nominal pose without errors. Evaluation
-    poses are seeds 0-19; :func:`demonstrate` uses seeds from 10000 on.
+    angle; or ``variation`` in [-1, 1] sets it), the coarse-stage bottleneck error (a 1 mm Gaussian by
+    default, ``InsertionParams.coarse``) and the sensor offset, each from its own random stream;
+    ``None`` is the nominal pose without errors. :func:`demonstrate` uses pose seeds from 10000 on.
 ``InsertionEnv``
     ``reset() -> Observation`` (arm at rest at the bottleneck pose, sensor tared); ``step(target, wrench=None)
     -> Observation`` with ``target`` the TCP pose (x, y, z, r_x, r_y, r_z) in the bottleneck frame (m; rad,
@@ -33,8 +35,9 @@ parameter dataclass extending :class:`InsertionParams`:
     ``q``, ``dq``, ``tcp_pose`` (4x4 world), ``tcp_velocity`` (6,) in bottleneck axes, ``force_world``,
     ``torque_world`` (about the flange).
 ``demonstrate(task_name, n_demos=5, seed=0, params=None) -> list of (T_m, 9) arrays``
-    Scripted kinesthetic demonstrations at 100 Hz from the bottleneck pose (per-demonstration speed, small
-    perception errors, tremor, pauses, search motions when blocked), each ending with the task done.
+    Scripted kinesthetic demonstrations at 100 Hz from the bottleneck pose (a varying speed, a curved
+    approach, perception errors, lateral and tilt wobble of the hand, pauses, search motions when blocked),
+    each ending with the task done; the task's variation is stratified over the demonstrations.
 """
 
 import importlib

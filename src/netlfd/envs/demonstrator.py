@@ -1,12 +1,17 @@
 """A scripted kinesthetic demonstrator with human-like variability.
 
 A person guiding the arm is modelled as a compliant pull on the impedance controller's target: the
-:class:`HumanGuide` moves the target smoothly in the object frame (the person sees the object) with a
-per-demonstration speed, a small perception error of the object's position and of the alignment angle, hand
-tremor (Ornstein-Uhlenbeck noise on the target) and short pauses, and it reacts to what it feels (the tool
-stops following: blocked). Each task module writes its strategy as a generator script over the guide; the
-demonstration is the sequence of observations d_t at 100 Hz in the bottleneck frame, from the bottleneck
-pose on.
+:class:`HumanGuide` moves the target smoothly in the object frame (the person sees the object) with a speed
+that drifts within a demonstration around a per-demonstration factor, a curved approach (the hand comes in
+from one side, not down the axis), a perception error of the object's position and of the alignment angle,
+a slow lateral and tilt wobble of the hand plus fast tremor (Ornstein-Uhlenbeck processes on the target),
+and short pauses, and it reacts to what it feels (the tool stops following: blocked). Each task module
+writes its strategy as a generator script over the guide; the demonstration is the sequence of observations
+d_t at 100 Hz in the bottleneck frame, from the bottleneck pose on.
+
+Orders of magnitude (kinesthetic guidance of a light arm): a hand holds a position to about a millimetre
+and an orientation to a degree or two over seconds, with physiological tremor of a tenth of a millimetre
+at 8-12 Hz; speeds of one person vary by some 20-30 % between and within movements.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ from netlfd.envs.insertion import InsertionEnv
 # None.
 Command = tuple[np.ndarray, np.ndarray | None]
 Script = Generator[Command, None, None]
+#: Random purposes of :func:`demonstrate` (streams ``[seed, task_id, purpose]``).
+STREAM_PERSON, STREAM_STRATA = 10, 11
 
 
 class HumanGuide:
@@ -40,6 +47,16 @@ class HumanGuide:
         Standard deviation of the person's estimate of an alignment angle, deg.
     tremor_std, tremor_tau : float
         Stationary standard deviation (m) and time constant (s) of the tremor on the target position.
+    wobble_std, wobble_tau : float
+        The same for the slow lateral (x, y) drift of the hand, m and s.
+    tilt_std_deg, tilt_tau : float
+        The same for the hand's tilt of the tool about the object x and y axes, deg and s.
+    speed_drift_std, speed_drift_tau : float
+        Standard deviation of the log speed factor's drift within a demonstration and its time constant, s.
+    approach_offset_std : float
+        Standard deviation (per axis) of the lateral offset of the approach's via point, m.
+    contact_force, contact_steadiness : float
+        Above this sensed force (N) the person steadies the hand: wobble and tilt scaled by the factor.
     """
 
     def __init__(
@@ -50,17 +67,38 @@ class HumanGuide:
         perception_std: float = 0.0004,
         yaw_perception_std_deg: float = 1.5,
         tremor_std: float = 0.0001,
-        tremor_tau: float = 0.2,
+        tremor_tau: float = 0.05,
+        wobble_std: float = 0.0007,
+        wobble_tau: float = 0.8,
+        tilt_std_deg: float = 0.8,
+        tilt_tau: float = 0.8,
+        speed_drift_std: float = 0.25,
+        speed_drift_tau: float = 1.0,
+        approach_offset_std: float = 0.004,
+        contact_force: float = 1.0,
+        contact_steadiness: float = 0.3,
     ):
         self.env = env
         self.rng = rng
-        self.speed = rng.uniform(*speed_range)
+        self.base_speed = rng.uniform(*speed_range)
+        self.speed = self.base_speed
         self.perception_std = perception_std
         self.perception_error = rng.normal(0.0, perception_std, 2)
         self.yaw_error = np.deg2rad(rng.normal(0.0, yaw_perception_std_deg))
-        self.tremor_std = tremor_std
-        self.tremor_tau = tremor_tau
-        self._tremor = np.zeros(3)
+        self.approach_offset_std = approach_offset_std
+        self.contact_force = contact_force
+        self.contact_steadiness = contact_steadiness
+        # Ornstein-Uhlenbeck processes: (state, stationary std, time constant); start in their stationary law.
+        self._noise = {
+            "tremor": [np.zeros(3), np.full(3, tremor_std), tremor_tau],
+            "wobble": [rng.normal(0.0, wobble_std, 2), np.full(2, wobble_std), wobble_tau],
+            "tilt": [
+                np.deg2rad(rng.normal(0.0, tilt_std_deg, 2)),
+                np.full(2, np.deg2rad(tilt_std_deg)),
+                tilt_tau,
+            ],
+            "speed": [rng.normal(0.0, speed_drift_std, 1), np.full(1, speed_drift_std), speed_drift_tau],
+        }
         self.look()
 
     def look(self) -> None:
@@ -80,13 +118,34 @@ class HumanGuide:
         """Current TCP position in the object frame, m, shape (3,)."""
         return self.env.tcp_in_object(self.frame)[:3, 3]
 
-    def command(self, wrench=None) -> Command:
-        """The current target (with tremor) as a bottleneck-frame command."""
+    def _advance_noise(self) -> None:
         dt = self.env.decision_dt
-        a = np.exp(-dt / self.tremor_tau)
-        self._tremor = a * self._tremor + np.sqrt(1 - a * a) * self.rng.normal(0.0, self.tremor_std, 3)
-        target = self.env.object_to_bottleneck(self.pos + self._tremor, self.yaw, self.frame)
+        for state in self._noise.values():
+            a = np.exp(-dt / state[2])
+            kick = self.rng.normal(0.0, 1.0, state[1].shape) * state[1]
+            state[0] = a * state[0] + np.sqrt(1 - a * a) * kick
+        self.speed = self.base_speed * float(np.exp(self._noise["speed"][0][0]))
+
+    def command(self, wrench=None) -> Command:
+        """The current target (with wobble, tilt and tremor) as a bottleneck-frame command."""
+        self._advance_noise()
+        # A person steadies the hand once the tool touches: the slow wobble shrinks in contact.
+        touching = np.linalg.norm(self.env.last_observation.d[6:9]) > self.contact_force
+        steady = self.contact_steadiness if touching else 1.0
+        offset = self._noise["tremor"][0].copy()
+        offset[:2] += steady * self._noise["wobble"][0]
+        tilt = steady * self._noise["tilt"][0]
+        target = self.env.object_to_bottleneck(self.pos + offset, self.yaw, self.frame, tilt)
         return target, (None if wrench is None else np.asarray(wrench, dtype=float))
+
+    def approach(self, pos, yaw: float | None = None, speed: float = 0.02) -> Generator[Command, None, bool]:
+        """Come to ``pos`` as a hand does: through a via point half-way down, off to one side."""
+        goal = np.asarray(pos, dtype=float)
+        via = 0.5 * (self.pos + goal)
+        via[:2] += self.rng.normal(0.0, self.approach_offset_std, 2)
+        mid_yaw = None if yaw is None else 0.5 * (self.yaw + yaw)
+        yield from self.move(via, mid_yaw, speed=speed)
+        return (yield from self.move(goal, yaw, speed=speed))
 
     def move(
         self,
@@ -170,9 +229,12 @@ def demonstrate(
 ) -> list[np.ndarray]:
     """Record scripted kinesthetic demonstrations of one task.
 
-    Demonstration m uses the object pose ``pose_seed = 10_000 + 100 * seed + k`` (outside the evaluation seeds
-    0-99) and its own person variability; as a human would, the demonstrator repeats a failed attempt (at a
-    new pose) and only successful demonstrations are kept.
+    Demonstration m uses the object pose ``pose_seed = 10_000 + 100 * seed + k`` (outside the evaluation
+    seeds) and its own person variability; the task's variation (phase, slot angle) is stratified: the
+    demonstrations take one value each from ``n_demos`` equal strata of its range, in random order, as a
+    person who teaches a task shows it in its different states. As a human would, the demonstrator repeats a
+    failed attempt (at a new pose, same stratum) and only successful demonstrations are kept. The strata and
+    the person draw from their own random streams ``[seed, task_id, purpose]``.
 
     Parameters
     ----------
@@ -180,12 +242,12 @@ def demonstrate(
     n_demos : int
         Number of successful demonstrations to return.
     seed : int
-        Seed of the poses and the person's variability.
+        Seed of the poses, the strata and the person's variability.
     params : task parameter dataclass, optional
     max_attempts : int
         Attempts allowed per demonstration before giving up.
     guide_options : dict, optional
-        Keyword arguments of :class:`HumanGuide` (speed range, perception errors, tremor).
+        Keyword arguments of :class:`HumanGuide` (speed range, perception errors, wobble, tremor).
 
     Returns
     -------
@@ -197,19 +259,27 @@ def demonstrate(
     RuntimeError
         If a demonstration fails ``max_attempts`` times in a row.
     """
-    from netlfd.envs.tasks import make_insertion_task
+    from netlfd.envs.tasks import TASKS, make_insertion_task
 
     if n_demos < 1:
         raise ValueError(f"n_demos must be at least 1, got {n_demos}")
-    rng = np.random.default_rng([seed, 7919])
+    if task_name not in TASKS:
+        raise ValueError(f"unknown insertion task {task_name!r}; choose one of {sorted(TASKS)}")
+    task_id = TASKS[task_name].task_id
+    person_rng = np.random.default_rng([seed, task_id, STREAM_PERSON])
+    strata_rng = np.random.default_rng([seed, task_id, STREAM_STRATA])
+    order = strata_rng.permutation(n_demos)
     demos = []
     k = 0
     for m in range(n_demos):
         for _ in range(max_attempts):
-            env = make_insertion_task(task_name, pose_seed=10_000 + 100 * seed + k, params=params)
+            u = -1.0 + 2.0 * (order[m] + strata_rng.uniform()) / n_demos
+            pose = 10_000 + 100 * seed + k
+            env = make_insertion_task(task_name, pose_seed=pose, params=params, variation=u)
             k += 1
             env.reset()
-            guide = HumanGuide(env, np.random.default_rng(rng.integers(2**63)), **(guide_options or {}))
+            person = np.random.default_rng(person_rng.integers(2**63))
+            guide = HumanGuide(env, person, **(guide_options or {}))
             demo = run_script(env, env.demo_script(guide))
             if env.success():
                 demos.append(demo)

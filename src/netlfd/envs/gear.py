@@ -35,8 +35,9 @@ class GearParams(InsertionParams):
     n_splines : int
         Number of splines (the gear has as many slots), evenly spaced.
     phase_range_deg : float
-        Half-width of the uniform spline phase relative to the gear slots at the bottleneck: how far the
-        mating part is turned between placements (45 = uniform over the whole period of 4 splines).
+        Half-width of the uniform spline phase relative to the gear slots at the bottleneck. A gear put on
+        the table lands at any angle, so the default is half the period of ``n_splines`` splines (45 deg for
+        4): the phase is uniform over the whole period.
     collar_height, spline_length, shaft_lead : float
         Collar height (gear seat), length of the splines above the collar, round shaft above the splines.
     gear_half_size, gear_height : float
@@ -51,7 +52,7 @@ class GearParams(InsertionParams):
     spline_half_width: float = 0.0015
     spline_radius: float = 0.012
     n_splines: int = 4
-    phase_range_deg: float = 20.0
+    phase_range_deg: float = 45.0
     collar_height: float = 0.005
     spline_length: float = 0.018
     shaft_lead: float = 0.010
@@ -65,12 +66,12 @@ class GearEnv(InsertionEnv):
     """Gear onto a splined shaft. Success: gear seated on the collar (and so necessarily aligned)."""
 
     name = "gear"
+    task_id = 2
     params_class = GearParams
 
-    def _draw_variation(self, rng):
-        p = self.params
+    def _draw_variation(self, u):
         #: Spline phase in the object frame relative to the gear slots at the nominal bottleneck, rad.
-        self.phase = 0.0 if rng is None else np.deg2rad(rng.uniform(-1, 1) * p.phase_range_deg)
+        self.phase = np.deg2rad(u * self.params.phase_range_deg)
 
     def entry_height(self) -> float:
         p = self.params
@@ -148,7 +149,7 @@ class GearEnv(InsertionEnv):
         xy = g.perception_error
         # Rough pre-alignment on the way: a person turns only part of the way before touching.
         pre = g.yaw + g.rng.uniform(0.3, 0.8) * (aim - g.yaw)
-        yield from g.move((xy[0], xy[1], self.entry_height() + 0.003), pre, speed=0.02)
+        yield from g.approach((xy[0], xy[1], self.entry_height() + 0.003), pre)
         yield from g.pause()
         seat = p.collar_height
         down = (xy[0] * 0.3, xy[1] * 0.3, seat - 0.004)

@@ -20,6 +20,7 @@ from netlfd.envs.frames import (
     make_pose,
     pose_to_vector,
     rot_x,
+    rot_y,
     rot_z,
     rotvec_to_matrix,
     vector_to_pose,
@@ -29,6 +30,12 @@ from netlfd.envs.panda import READY_POSE, TORQUE_LIMITS, panda_scene_xml, solve_
 GRAVITY = 9.81
 #: The tool pointing down (tool z = -world z) with the tool x axis along the object x axis.
 TOOL_DOWN = rot_x(np.pi)
+
+#: Random purposes of a world: each draws from its own stream ``[pose_seed, task_id, purpose]``, so that
+#: changing one (say the coarse-stage error model) leaves the others (object pose, variation) unchanged.
+STREAM_POSE, STREAM_VARIATION, STREAM_COARSE, STREAM_SENSOR = 0, 1, 2, 3
+#: Coarse-stage models of the bottleneck error (``InsertionParams.coarse``).
+COARSE_MODELS = ("gaussian",)
 
 
 @dataclass
@@ -45,11 +52,15 @@ class InsertionParams:
         Half-width of the uniform position perturbation of the object per ``pose_seed``, m.
     pose_range_yaw_deg : float
         Half-width of the uniform yaw perturbation of the object per ``pose_seed``, deg.
+    coarse : {"gaussian"}
+        Model of the coarse stage's bottleneck error. ``"gaussian"``: a zero-mean Gaussian in x, y and yaw
+        with ``bottleneck_pos_std`` and ``bottleneck_yaw_std_deg``, the error of a visual servo to about
+        a millimetre (Johns 2021 reports errors of this order for its bottleneck network). The visual
+        coarse stage (``"vision"``) is not built yet.
     bottleneck_pos_std : float
         Standard deviation of the coarse-stage position error of the bottleneck pose (x, y per axis), m.
         It acts on demonstrations and trials alike, so replayed key points miss the part by about
-        sqrt(2) times this; with the tasks' 0.5 mm clearances per side, 1 mm makes pose-only replay fail
-        most of the time.
+        sqrt(2) times this, more than the tasks' 0.3-0.5 mm clearances per side.
     bottleneck_yaw_std_deg : float
         Standard deviation of the coarse-stage yaw error of the bottleneck pose, deg.
     bottleneck_clearance : float
@@ -78,7 +89,8 @@ class InsertionParams:
     table_height: float = 0.15
     pose_range_xy: float = 0.04
     pose_range_yaw_deg: float = 15.0
-    bottleneck_pos_std: float = 0.0005
+    coarse: str = "gaussian"
+    bottleneck_pos_std: float = 0.001
     bottleneck_yaw_std_deg: float = 1.0
     bottleneck_clearance: float = 0.015
     bottleneck_tool_yaw_deg: float = 0.0
@@ -137,14 +149,26 @@ class InsertionEnv:
     params : InsertionParams subclass
         Task parameters.
     pose_seed : int or None
-        Seed of the object pose perturbation, the task's random variation (gear phase, ...) and the
-        bottleneck error; ``None`` gives the nominal pose without errors.
+        Seed of the object pose perturbation, the task's random variation (gear phase, ...), the
+        bottleneck error and the sensor, each from its own stream ``[pose_seed, task_id, purpose]``;
+        ``None`` gives the nominal pose without errors.
+    variation : float or None
+        The task's variation as a fraction in [-1, 1] of its range (e.g. -1 .. 1 = the gear's spline phase
+        over its whole period); None draws it uniformly from the pose seed's variation stream (nominal
+        world: 0). Demonstrators pass stratified values so that a few demonstrations cover the range.
     """
 
     name = "base"
+    #: Identifies the task in the random streams' seeds.
+    task_id = 0
     params_class = InsertionParams
 
-    def __init__(self, params: InsertionParams | None = None, pose_seed: int | None = None):
+    def __init__(
+        self,
+        params: InsertionParams | None = None,
+        pose_seed: int | None = None,
+        variation: float | None = None,
+    ):
         self.params = self.params_class() if params is None else params
         if not isinstance(self.params, self.params_class):
             raise ValueError(
@@ -152,20 +176,27 @@ class InsertionEnv:
             )
         self.pose_seed = pose_seed
         p = self.params
+        if p.coarse not in COARSE_MODELS:
+            raise ValueError(f"unknown coarse model {p.coarse!r}; choose from {COARSE_MODELS}")
+        if variation is not None and not -1.0 <= variation <= 1.0:
+            raise ValueError(f"variation must be in [-1, 1], got {variation!r}")
+        on = 0.0 if pose_seed is None else 1.0
         if pose_seed is None:
-            rng = None
             dxy, dyaw = np.zeros(2), 0.0
         else:
-            rng = np.random.default_rng(pose_seed)
-            dxy = rng.uniform(-p.pose_range_xy, p.pose_range_xy, 2)
-            dyaw = np.deg2rad(rng.uniform(-p.pose_range_yaw_deg, p.pose_range_yaw_deg))
+            pose_rng = self._stream(STREAM_POSE)
+            dxy = pose_rng.uniform(-p.pose_range_xy, p.pose_range_xy, 2)
+            dyaw = np.deg2rad(pose_rng.uniform(-p.pose_range_yaw_deg, p.pose_range_yaw_deg))
         pos = np.array([p.object_xy[0] + dxy[0], p.object_xy[1] + dxy[1], p.table_height])
         #: Pose of the object base frame in the world (z up), shape (4, 4).
         self.object_base_pose = make_pose(pos, rot_z(dyaw))
-        self._draw_variation(rng)
+        if variation is None:
+            variation = 0.0 if pose_seed is None else self._stream(STREAM_VARIATION).uniform(-1.0, 1.0)
+        #: The task's variation as a fraction of its range, in [-1, 1].
+        self.variation = float(variation)
+        self._draw_variation(self.variation)
         # The nominal world has no sensor offset but (reproducible) sensor noise.
-        self._sensor_rng = np.random.default_rng([0 if pose_seed is None else pose_seed + 1, 1])
-        on = 0.0 if pose_seed is None else 1.0
+        self._sensor_rng = self._stream(STREAM_SENSOR)
         self._ft_bias = np.concatenate(
             [
                 self._sensor_rng.normal(0.0, on * p.ft_bias_std, 3),
@@ -174,13 +205,14 @@ class InsertionEnv:
         )
         self._ft_noise = np.repeat([p.ft_noise_std, p.ft_torque_noise_std], 3)
         self._ft_tare = np.zeros(6)
-        if rng is None:
+        if pose_seed is None:
             err = np.zeros(3)
         else:
+            coarse_rng = self._stream(STREAM_COARSE)
             err = np.concatenate(
                 [
-                    rng.normal(0.0, p.bottleneck_pos_std, 2),
-                    [np.deg2rad(rng.normal(0.0, p.bottleneck_yaw_std_deg))],
+                    coarse_rng.normal(0.0, p.bottleneck_pos_std, 2),
+                    [np.deg2rad(coarse_rng.normal(0.0, p.bottleneck_yaw_std_deg))],
                 ]
             )
         nominal = make_pose(
@@ -216,9 +248,15 @@ class InsertionEnv:
         self._q_bottleneck = None
         self.last_observation: Observation | None = None
 
+    def _stream(self, purpose: int) -> np.random.Generator:
+        """The random stream of one purpose of this world (``pose_seed`` + 1 so the nominal world's own
+        streams, seed 0, differ from pose seed 0's)."""
+        seed = 0 if self.pose_seed is None else int(self.pose_seed) + 1
+        return np.random.default_rng([seed, self.task_id, purpose])
+
     # -- task hooks ---------------------------------------------------------------------------
-    def _draw_variation(self, rng: np.random.Generator | None) -> None:
-        """Draw the task's own random variation (``rng`` is None for the nominal world)."""
+    def _draw_variation(self, u: float) -> None:
+        """Set the task's own variation from ``u`` in [-1, 1], a fraction of its range (0: nominal)."""
 
     def _tool_xml(self) -> tuple[str, float, float]:
         """Tool geoms in the hand frame (z = tool axis), the TCP distance from the flange (m), tool mass
@@ -437,15 +475,22 @@ class InsertionEnv:
         return invert_pose(frame) @ tcp
 
     def object_to_bottleneck(
-        self, pos_obj: np.ndarray, yaw_obj: float, object_pose: np.ndarray | None = None
+        self,
+        pos_obj: np.ndarray,
+        yaw_obj: float,
+        object_pose: np.ndarray | None = None,
+        tilt: np.ndarray | None = None,
     ) -> np.ndarray:
         """Bottleneck-frame target vector (6,) of a tool-down TCP pose given in an object frame.
 
         ``yaw_obj`` is the angle of the tool x axis about the object z axis, rad; ``object_pose`` defaults to
-        the current pose of the object.
+        the current pose of the object; ``tilt`` (2,) tips the tool about the object x and y axes, rad.
         """
         frame = self.object_pose() if object_pose is None else object_pose
-        t_obj = make_pose(pos_obj, rot_z(yaw_obj) @ TOOL_DOWN)
+        rot = rot_z(yaw_obj) @ TOOL_DOWN
+        if tilt is not None:
+            rot = rot_x(tilt[0]) @ rot_y(tilt[1]) @ rot
+        t_obj = make_pose(pos_obj, rot)
         return pose_to_vector(self._bn_inv @ frame @ t_obj)
 
     def tool_yaw_in_object(self, object_pose: np.ndarray | None = None) -> float:

@@ -39,7 +39,9 @@ class KeyParams(InsertionParams):
     lock_friction, lock_travel : float
         Dry friction (N) and travel (m) of the lock's sliding on the table.
     turn_deg : float
-        Core angle that counts as turned (where the cam has withdrawn the bolt); the core stops at 90 deg.
+        Core angle that counts as turned; the core stops at 90 deg. A lock cam withdraws its bolt over the
+        last part of the turn, so 80 deg (the bolt clear of the strike) is the default; a key let go
+        short of that springs back in a real lock.
     inserted_depth : float
         Blade depth in the slot that counts as inserted.
     push_force : float
@@ -60,7 +62,7 @@ class KeyParams(InsertionParams):
     core_friction: float = 0.1
     lock_friction: float = 4.0
     lock_travel: float = 0.015
-    turn_deg: float = 70.0
+    turn_deg: float = 80.0
     inserted_depth: float = 0.012
     push_force: float = 20.0
     time_limit_s: float = 30.0
@@ -70,12 +72,12 @@ class KeyEnv(InsertionEnv):
     """Key into a movable lock, then a 90 deg turn. Success: core turned and the key in its slot."""
 
     name = "key"
+    task_id = 3
     params_class = KeyParams
 
-    def _draw_variation(self, rng):
-        p = self.params
+    def _draw_variation(self, u):
         #: Start angle of the slot about the lock z axis, rad.
-        self.slot_yaw = 0.0 if rng is None else np.deg2rad(rng.uniform(-1, 1) * p.slot_yaw_range_deg)
+        self.slot_yaw = np.deg2rad(u * self.params.slot_yaw_range_deg)
 
     #: Height of the lock frame (its base plate's underside rests on the table) above the table, m.
     lock_lift = 0.006
@@ -183,22 +185,33 @@ class KeyEnv(InsertionEnv):
         # The blade is symmetric under a half turn: aim at the nearer slot direction.
         cands = self.slot_yaw + np.array([-np.pi, 0.0, np.pi])
         aim = cands[np.argmin(np.abs(cands - g.yaw))] + g.yaw_error
-        xy = g.perception_error
-        yield from g.move((xy[0], xy[1], top + 0.004), aim, speed=0.02)
-        yield from g.pause()
-        g.look()
-        xy = g.pos[:2].copy()
-        yield from g.move((xy[0], xy[1], top - 0.003), speed=0.012, until=lambda: g.lagging(2, 0.002))
         entered = lambda: g.tcp()[2] < top - 0.003  # noqa: E731
-        k = 0
-        while not entered() and k < 600:
-            # Search: wiggle the key about its axis and circle slightly, pressing lightly.
-            k += 1
-            s = k / 100.0
-            g.yaw = aim + np.deg2rad(4.0) * np.sin(2 * np.pi * 1.3 * s)
-            g.pos[:2] = xy + 0.0002 * s * np.array([np.cos(2 * np.pi * s), np.sin(2 * np.pi * s)])
-            g.pos[2] = g.tcp()[2] - 0.002
-            yield g.command()
+        for attempt in range(4):
+            xy = g.perception_error
+            if attempt == 0:
+                yield from g.approach((xy[0], xy[1], top + 0.004), aim)
+            else:
+                # Missed: lift clear, look again (closer) and come down anew.
+                g.pos[2] = top + 0.004
+                yield from g.move(g.pos, speed=0.02)
+                g.relook()
+                xy = g.perception_error
+                yield from g.move((xy[0], xy[1], top + 0.004), aim, speed=0.02)
+            yield from g.pause()
+            g.look()
+            xy = g.pos[:2].copy()
+            yield from g.move((xy[0], xy[1], top - 0.003), speed=0.012, until=lambda: g.lagging(2, 0.002))
+            k = 0
+            while not entered() and k < 600:
+                # Search: wiggle the key about its axis and circle slightly, pressing lightly.
+                k += 1
+                s = k / 100.0
+                g.yaw = aim + np.deg2rad(4.0) * np.sin(2 * np.pi * 1.3 * s)
+                g.pos[:2] = xy + 0.0002 * s * np.array([np.cos(2 * np.pi * s), np.sin(2 * np.pi * s)])
+                g.pos[2] = g.tcp()[2] - 0.002
+                yield g.command()
+            if entered():
+                break
         push = np.array([0.0, 0.0, p.push_force])
         deep = lambda: top - g.tcp()[2] >= p.inserted_depth + 0.0015  # noqa: E731
         yield from g.move((g.pos[0], g.pos[1], top - p.blade_length), speed=0.01, wrench=push, until=deep)

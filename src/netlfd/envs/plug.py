@@ -65,6 +65,7 @@ class PlugEnv(InsertionEnv):
     """Power plug into a movable socket. Success: both pins in their holes to ``inserted_fraction``."""
 
     name = "plug"
+    task_id = 1
     params_class = PlugParams
 
     #: Height of the socket frame (its floor's underside rests on the table) above the table, m.
@@ -171,7 +172,7 @@ class PlugEnv(InsertionEnv):
         # The plug is symmetric under a half turn: take the nearer alignment.
         aim = g.yaw_error + (np.pi if abs(g.yaw) > np.pi / 2 else 0.0)
         xy = g.perception_error
-        yield from g.move((xy[0], xy[1], top + 0.004), aim, speed=0.02)
+        yield from g.approach((xy[0], xy[1], top + 0.004), aim)
         yield from g.pause()
         g.look()
         xy = g.pos[:2].copy()

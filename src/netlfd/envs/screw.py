@@ -5,9 +5,9 @@ counterbore. The screw body has a slide and a hinge joint about z, coupled by an
 (advance = pitch x turns / 2 pi, a right-hand thread: turning clockwise seen from above drives it down) and
 dry friction on the hinge. The head's cross recess is made of V grooves: a pressed bit centres itself in
 them, and under torque its rounded blades ride up the groove faces (cam-out) unless it is pressed down. The
-slot's phase is random per pose. The needed advance (2 mm at 8 mm per turn) is a quarter turn; when the bit
-slips and one stroke is not enough, the demonstrator lifts it, turns back and re-seats it, as a person does
-with a screwdriver.
+slot's phase is random per pose. The needed advance (3.5 mm at 8 mm per turn) is 158 deg, more than a wrist
+stroke: the demonstrator turns a quarter, lifts the bit, turns back and re-seats it, as a person does with a
+screwdriver.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ class ScrewParams(InsertionParams):
     pitch : float
         Advance per revolution.
     advance : float
-        Advance that counts as fastened.
+        Advance that counts as fastened (the head down on its seat: the whole travel of the screw).
     thread_friction : float
         Dry friction torque of the thread (hinge), N m.
     head_radius, head_height : float
@@ -43,7 +43,8 @@ class ScrewParams(InsertionParams):
     bit_radius, bit_half_length : float
         Radius and half-length of each of the bit's two crossed rounded blades.
     phase_range_deg : float
-        Half-width of the uniform slot phase relative to the bit at the bottleneck.
+        Half-width of the uniform slot phase relative to the bit at the bottleneck (45 deg: uniform over the
+        cross's quarter-turn period, as a screw stops at any angle).
     push_force : float
         Axial force the scripted demonstrator applies while turning.
     bottleneck_tool_yaw_deg : float
@@ -51,7 +52,7 @@ class ScrewParams(InsertionParams):
     """
 
     pitch: float = 0.008
-    advance: float = 0.002
+    advance: float = 0.0035
     thread_friction: float = 0.05
     head_radius: float = 0.006
     head_height: float = 0.004
@@ -69,14 +70,13 @@ class ScrewEnv(InsertionEnv):
     """Cross-slotted screw on a screw joint. Success: the screw advanced by ``advance``."""
 
     name = "screw"
+    task_id = 4
     params_class = ScrewParams
 
-    def _draw_variation(self, rng):
+    def _draw_variation(self, u):
         p = self.params
         #: Angle of the slot cross about the object z axis at the start, rad.
-        self.phase = np.deg2rad(p.bottleneck_tool_yaw_deg) + (
-            0.0 if rng is None else np.deg2rad(rng.uniform(-1, 1) * p.phase_range_deg)
-        )
+        self.phase = np.deg2rad(p.bottleneck_tool_yaw_deg + u * p.phase_range_deg)
 
     def _head_base(self) -> float:
         """Height of the head's underside above the block at the start, m."""
@@ -186,7 +186,7 @@ class ScrewEnv(InsertionEnv):
         home = g.yaw
         # Turn on a little past the mark: the thread springs back slightly when the push is released.
         far = lambda: self.screw_advance() >= p.advance + 0.0004  # noqa: E731
-        for _ in range(6):
+        for stroke_no in range(6):
             if far():
                 break
             # Seat: aim at the slot direction nearest to a start a little anticlockwise of the bottleneck
@@ -195,7 +195,8 @@ class ScrewEnv(InsertionEnv):
             cands = self.slot_yaw() + quarter * np.arange(-4, 5)
             aim = cands[np.argmin(np.abs(cands - (home + np.deg2rad(30))))] + g.yaw_error
             xy = g.perception_error
-            yield from g.move((xy[0], xy[1], top + 0.003), aim, speed=0.02)
+            above = (xy[0], xy[1], top + 0.003)
+            yield from (g.approach(above, aim) if stroke_no == 0 else g.move(above, aim, speed=0.02))
             yield from g.move((xy[0], xy[1], top - 0.002), speed=0.01, until=lambda: g.lagging(2, 0.0015))
             engaged = lambda t=top: g.tcp()[2] < t - 0.0008  # noqa: E731
             k = 0

@@ -12,7 +12,10 @@ TASKS: dict[str, type[InsertionEnv]] = {"plug": PlugEnv, "gear": GearEnv, "key":
 
 
 def make_insertion_task(
-    name: str, pose_seed: int | None = None, params: InsertionParams | None = None
+    name: str,
+    pose_seed: int | None = None,
+    params: InsertionParams | None = None,
+    variation: float | None = None,
 ) -> InsertionEnv:
     """Build one insertion task at one object pose.
 
@@ -24,6 +27,9 @@ def make_insertion_task(
         Seed of the object pose, the task's variation and the bottleneck error; ``None`` = nominal, no error.
     params : the task's parameter dataclass, optional
         Defaults to the dataclass's defaults.
+    variation : float or None
+        The task's variation (gear or screw phase, slot angle) as a fraction in [-1, 1] of its range; None
+        draws it from the pose seed.
 
     Returns
     -------
@@ -32,7 +38,7 @@ def make_insertion_task(
     """
     if name not in TASKS:
         raise ValueError(f"unknown insertion task {name!r}; choose one of {sorted(TASKS)}")
-    return TASKS[name](params=params, pose_seed=pose_seed)
+    return TASKS[name](params=params, pose_seed=pose_seed, variation=variation)
 
 
 __all__ = ["TASKS", "GearParams", "KeyParams", "PlugParams", "ScrewParams", "make_insertion_task"]

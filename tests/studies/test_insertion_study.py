@@ -1,54 +1,98 @@
-"""The insertion study end to end on a tiny configuration, and the CLI's --quick run."""
+"""The insertion study end to end on a tiny configuration, its units and streams, and the CLI."""
 
 from __future__ import annotations
 
 import csv
 
+import h5py
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from netlfd.cli import app
-from netlfd.studies.insertion import METHODS, InsertionStudyConfig, run_insertion_study
+from netlfd.studies.insertion import DEFAULT_METHODS, InsertionStudyConfig, plan_units, run_insertion_study
+from netlfd.studies.insertion.study import RESULT_COLUMNS
 from netlfd.studies.runner import ConfigMismatchError, load_records
 
 
 def tiny(**kw):
-    base = dict(tasks=["gear"], poses=1, hmm_iter=2, time_limit_s=4.0)
+    base = dict(
+        tasks=["gear"], poses=1, n_demos=2, hmm_iter=2, time_limit_s=4.0, methods=["ohmm-pa", "gmm10"]
+    )
     base.update(kw)
     return InsertionStudyConfig(**base)
 
 
 def test_tiny_study_writes_results_report_and_figures_and_resumes(tmp_path):
-    report = run_insertion_study(tiny(), tmp_path, workers=1, progress=False)
+    cfg = tiny(seeds=2, methods=["ohmm-pa", "hsmm10+w"])
+    report = run_insertion_study(cfg, tmp_path, workers=1, progress=False)
     rows = list(csv.DictReader(open(tmp_path / "results.csv")))
-    assert [r["method"] for r in rows] == list(METHODS)
-    assert set(rows[0]) == {"task", "method", "pose", "success", "duration_s", "retries"}
+    assert tuple(rows[0]) == RESULT_COLUMNS
+    assert sorted((r["seed"], r["method"]) for r in rows) == [
+        ("0", "hsmm10+w"), ("0", "ohmm-pa"), ("1", "hsmm10+w"), ("1", "ohmm-pa")
+    ]  # fmt: skip
     for r in rows:
-        assert r["success"] in ("0", "1")
+        assert r["success"] in ("0", "1") and r["stop"] in ("done", "end", "timeout")
         assert 0.0 < float(r["duration_s"]) <= 4.0 + 0.011
-        assert int(r["retries"]) >= 0
+        # a false done is a done stop the world did not confirm
+        assert r["false_done"] == str(int(r["stop"] == "done" and r["success"] == "0"))
+    # every seed has its own demonstrations and models, and its own poses
+    assert (tmp_path / "demos" / "gear_s0.h5").exists() and (tmp_path / "demos" / "gear_s1.h5").exists()
+    assert len({r["pose_seed"] for r in rows}) == 2
     text = report.read_text()
     assert "Table I" in text and "| gear |" in text and "[95 %]" in text and "| 48 |" in text
+    assert "seeds 0, 1" in text and "Ablation" in text and "Failure modes" in text
     for name in ("gear_demos.png", "gear_hmm.png", "gear_trial.png"):
         assert (tmp_path / "figures" / name).stat().st_size > 1000
-    assert (tmp_path / "demos" / "gear.h5").exists()
-    # the key-point trace of an oHMM-PA trial starts at the first state
     recs = load_records(tmp_path)
     ohmm = next(r for r in recs.values() if r["unit"]["method"] == "ohmm-pa")
-    assert ohmm["result"]["trace"][0][1] == 0
+    assert ohmm["result"]["trace"][0][1] == 0  # the key-point trace starts at the first state
     # resume: nothing recomputed, same rows
     before = (tmp_path / "units.jsonl").read_text()
-    run_insertion_study(tiny(), tmp_path, workers=1, progress=False)
+    run_insertion_study(cfg, tmp_path, workers=1, progress=False)
     assert (tmp_path / "units.jsonl").read_text() == before
     with pytest.raises(ConfigMismatchError, match="poses: 1 -> 2"):
-        run_insertion_study(tiny(poses=2), tmp_path, workers=1, progress=False)
+        run_insertion_study(tiny(seeds=2, methods=["ohmm-pa", "hsmm10+w"], poses=2), tmp_path, workers=1)
 
 
-def test_unknown_task_or_method_is_refused(tmp_path):
+def test_units_follow_the_paper_and_seeds_separate_poses_from_demonstrations():
+    cfg = InsertionStudyConfig(poses=3, seeds=2, methods=list(DEFAULT_METHODS))
+    units = plan_units(cfg)
+    cells = {(u["task"], u["method"]) for u in units}
+    # the paper leaves the plug out of the pose-only baselines; the ablation runs them with a wrench
+    assert ("plug", "gmm10") not in cells and ("plug", "gmm10+w") in cells
+    assert ("gear", "ohmm-pa+w") in cells and ("key", "ohmm-pa+w") not in cells
+    # changing the pose seed changes the poses and not the demonstrations' seeds
+    moved = plan_units(InsertionStudyConfig(poses=3, seeds=2, methods=list(DEFAULT_METHODS), pose_seed=7))
+    assert [u["seed"] for u in moved] == [u["seed"] for u in units]
+    assert {u["pose_seed"] for u in moved}.isdisjoint({u["pose_seed"] for u in units})
+    assert len({u["pose_seed"] for u in units}) == 6
+
+
+def test_changing_the_pose_seed_leaves_the_demonstrations_unchanged(tmp_path):
+    for name, pose_seed in (("a", None), ("b", 5)):
+        cfg = tiny(methods=["gmm10"], pose_seed=pose_seed, time_limit_s=0.5)
+        run_insertion_study(cfg, tmp_path / name, workers=1, progress=False)
+    with h5py.File(tmp_path / "a/demos/gear_s0.h5") as a, h5py.File(tmp_path / "b/demos/gear_s0.h5") as b:
+        for k in a["demos"]:
+            np.testing.assert_array_equal(a["demos"][k][()], b["demos"][k][()])
+    rows = [list(csv.DictReader(open(tmp_path / n / "results.csv")))[0]["pose_seed"] for n in "ab"]
+    assert rows[0] != rows[1]
+
+
+def test_unknown_task_method_or_coarse_model_is_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown task"):
         run_insertion_study(tiny(tasks=["peg"]), tmp_path / "a", workers=1)
     with pytest.raises(ValueError, match="unknown method"):
         run_insertion_study(tiny(methods=["dmp"]), tmp_path / "b", workers=1)
+    with pytest.raises(ValueError, match="not built yet"):
+        run_insertion_study(tiny(coarse="vision"), tmp_path / "c", workers=1)
+
+
+def test_cli_default_methods_are_the_studys():
+    from netlfd.cli.insertion import _DEFAULT_METHODS
+
+    assert _DEFAULT_METHODS.split(",") == list(DEFAULT_METHODS)
 
 
 @pytest.mark.slow
@@ -59,7 +103,7 @@ def test_cli_quick_study(tmp_path):
     )
     assert result.exit_code == 0, result.output
     rows = list(csv.DictReader(open(out / "results.csv")))
-    assert len(rows) == 2 * len(METHODS)
+    assert len(rows) == 2 * len(DEFAULT_METHODS)
     assert "Table I" in (out / "report.md").read_text()
 
 
@@ -68,11 +112,11 @@ def test_cli_tiny_study_in_suite(tmp_path):
     result = CliRunner().invoke(
         app,
         ["study", "insertion", "--quick", "--task", "gear", "--poses", "1", "--out", str(out)]
-        + ["--workers", "1", "--methods", "ohmm-pa,gmm10"],
+        + ["--workers", "1", "--methods", "ohmm-pa,gmm10", "--seeds", "1"],
     )
     assert result.exit_code == 0, result.output
     rows = list(csv.DictReader(open(out / "results.csv")))
-    assert [(r["method"], r["pose"]) for r in rows] == [("ohmm-pa", "0"), ("gmm10", "0")]
+    assert [(r["method"], r["pose"], r["seed"]) for r in rows] == [("ohmm-pa", "0", "0"), ("gmm10", "0", "0")]
     again = CliRunner().invoke(
         app, ["study", "insertion", "--quick", "--task", "gear", "--poses", "3", "--out", str(out)]
     )

@@ -8,16 +8,21 @@ import typer
 
 #: The smallest run that exercises the whole study: one task, two poses, short trials.
 QUICK = {"poses": 2, "time_limit_s": 12.0, "hmm_iter": 5}
+_DEFAULT_METHODS = "ohmm-pa,gmm10,gmm49,hsmm10,ohmm-pa+w,gmm10+w,gmm49+w,hsmm10+w"
 
 
 def insertion(
     task: str = typer.Option("all", help="gear, plug, key, screw or all (the tasks netlfd.envs has)."),
-    poses: int = typer.Option(20, help="Object poses per task and method."),
-    seed: int = typer.Option(0, help="Seed of demonstrations, models and poses."),
+    poses: int = typer.Option(20, help="Object poses per task, method and seed."),
+    seed: int = typer.Option(0, help="First seed of demonstrations, models and poses."),
+    seeds: int = typer.Option(1, help="Number of seeds: --seed, --seed + 1, ... (each its own demos)."),
+    coarse: str = typer.Option("gaussian", help="Coarse-stage bottleneck error model (gaussian: 1 mm)."),
     out: Path = typer.Option(Path("results/insertion"), help="Results folder (resumable)."),
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
-    methods: str = typer.Option("ohmm-pa,ohmm-pa-exact,gmm10,gmm49,hsmm10", help="Comma-separated methods."),
+    methods: str = typer.Option(
+        _DEFAULT_METHODS, help="Comma-separated methods (also ohmm-pa-exact); +w: wrench on every task."
+    ),
     quick: bool = typer.Option(False, help="Tiny run: first task only, 2 poses, 12 s trials."),
 ) -> None:
     """Run (or resume) the insertion study: oHMM-PA against GMM10, GMM49 and HSMM10 (Table I)."""
@@ -27,7 +32,12 @@ def insertion(
     available = [t for t in ALL_TASKS if t in TASKS]
     tasks = available if task == "all" else [t.strip() for t in task.split(",")]
     cfg = InsertionStudyConfig(
-        tasks=tasks, poses=poses, seed=seed, methods=[m.strip() for m in methods.split(",")]
+        tasks=tasks,
+        poses=poses,
+        seed=seed,
+        seeds=seeds,
+        coarse=coarse,
+        methods=[m.strip() for m in methods.split(",")],
     )
     if quick:
         cfg.tasks = tasks[:1]

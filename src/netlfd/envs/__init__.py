@@ -17,7 +17,7 @@ parameter dataclass extending :class:`InsertionParams`:
     ``pose_seed`` draws the object pose (position and yaw on the table), the task's variation (phase, slot
     angle; or ``variation`` in [-1, 1] sets it), the coarse-stage bottleneck error (a 1 mm Gaussian by
     default, ``InsertionParams.coarse``) and the sensor offset, each from its own random stream;
-    ``None`` is the nominal pose without errors. :func:`demonstrate` uses pose seeds from 10000 on.
+    ``None`` is the nominal pose without errors. :func:`demonstrate` uses pose seeds from 10 000 000 on.
 ``InsertionEnv``
     ``reset() -> Observation`` (arm at rest at the bottleneck pose, sensor tared); ``step(target, wrench=None)
     -> Observation`` with ``target`` the TCP pose (x, y, z, r_x, r_y, r_z) in the bottleneck frame (m; rad,

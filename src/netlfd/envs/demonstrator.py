@@ -28,6 +28,8 @@ Command = tuple[np.ndarray, np.ndarray | None]
 Script = Generator[Command, None, None]
 #: Random purposes of :func:`demonstrate` (streams ``[seed, task_id, purpose]``).
 STREAM_PERSON, STREAM_STRATA = 10, 11
+#: Object pose seeds of demonstrations start here (evaluation poses use smaller seeds).
+DEMO_POSE_SEED_BASE = 10_000_000
 
 
 class HumanGuide:
@@ -229,9 +231,9 @@ def demonstrate(
 ) -> list[np.ndarray]:
     """Record scripted kinesthetic demonstrations of one task.
 
-    Demonstration m uses the object pose ``pose_seed = 10_000 + 100 * seed + k`` (outside the evaluation
-    seeds) and its own person variability; the task's variation (phase, slot angle) is stratified: the
-    demonstrations take one value each from ``n_demos`` equal strata of its range, in random order, as a
+    Demonstration m uses the object pose ``pose_seed = 10_000_000 + 1000 * seed + k`` (outside the
+    evaluation seeds) and its own person variability; the task's variation (phase, slot angle) is stratified:
+    the demonstrations take one value each from ``n_demos`` equal strata of its range, in random order, as a
     person who teaches a task shows it in its different states. As a human would, the demonstrator repeats a
     failed attempt (at a new pose, same stratum) and only successful demonstrations are kept. The strata and
     the person draw from their own random streams ``[seed, task_id, purpose]``.
@@ -274,7 +276,7 @@ def demonstrate(
     for m in range(n_demos):
         for _ in range(max_attempts):
             u = -1.0 + 2.0 * (order[m] + strata_rng.uniform()) / n_demos
-            pose = 10_000 + 100 * seed + k
+            pose = DEMO_POSE_SEED_BASE + 1000 * seed + k
             env = make_insertion_task(task_name, pose_seed=pose, params=params, variation=u)
             k += 1
             env.reset()

@@ -5,8 +5,16 @@ frame). A decision step commands the pose part of the next state's mean mu_{s_n}
 pose is reached (tolerance) or the robot stops moving (speed below a threshold for a while) or a
 time cap passes; then the planner decides again from the new observation. A decision step that ends
 without reaching its target counts as a retry: the target is in the planner's history, so the next
-decision tries another path. The run is done when the current state is a final state and the robot
-holds still at it.
+decision tries another path. The run is done when a final state is reached and held for ``hold_time``:
+the robot is still and some final state matches what it senses: depth (z) within ``position_tol``,
+orientation within ``final_rotation_tol``, force within ``force_tol`` or three of the state's standard
+deviations, per axis. x and y are not compared: the coarse-stage error shifts where the part really is
+against the demonstrations' ends by about as much as the parts' clearances, while the depth along the tool
+axis is where the demonstrations agree; the orientation tolerance is wider than the targeting one because
+the final states are the demonstrations' ends, at the task variations that were shown (a gear's phase in
+five strata of its 90 deg period: up to 9 deg to the nearest), while an unfinished turn (key, screw) is
+off by tens of degrees. The executor knows only what the robot senses and never the world's success, which
+the caller judges afterwards. Until done it keeps deciding (retries, criterion 5).
 
 Beyond the paper (option ``remember_failed_finals``, default on): a final state whose approach ended
 stuck is put in the planner's history too. The paper keeps final states out of the history, which
@@ -84,7 +92,14 @@ class OnlineExecutor:
     max_step_time : float
         A decision step ends after this long in any case, s.
     hold_time : float
-        At a final state, still for this long: done, s.
+        In a final state, still and in wrench for this long: done, s.
+    final_rotation_tol : float
+        Orientation tolerance of "a final state is reached", rad (see the module docstring).
+    force_tol : float
+        Smallest per-axis force tolerance of "held in wrench", N.
+    force_std : ndarray, shape (N, 3), optional
+        Standard deviation of each state's force (e.g. from its covariance); the tolerance is at least three
+        of them.
     force_feedforward : bool
         Command the negated force part of mu_{s_n} as a wrench (the push that makes the environment push
         back as in the demonstration), for tasks that need an axial force.
@@ -103,6 +118,9 @@ class OnlineExecutor:
         stuck_time: float = 0.3,
         max_step_time: float = 4.0,
         hold_time: float = 0.3,
+        final_rotation_tol: float = np.deg2rad(10.0),
+        force_tol: float = 2.0,
+        force_std: np.ndarray | None = None,
         force_feedforward: bool = False,
         remember_failed_finals: bool = True,
     ) -> None:
@@ -115,6 +133,9 @@ class OnlineExecutor:
         self.stuck_time = stuck_time
         self.max_step_time = max_step_time
         self.hold_time = hold_time
+        self.final_rotation_tol = final_rotation_tol
+        self.force_tol = force_tol
+        self.force_std = None if force_std is None else np.asarray(force_std, dtype=np.float64)
         self.force_feedforward = force_feedforward
         self.remember_failed_finals = remember_failed_finals
         self.reset()
@@ -130,6 +151,7 @@ class OnlineExecutor:
         self._target: int | None = None
         self._step_time = 0.0
         self._still_time = 0.0
+        self._held_time = 0.0
         self._previous: np.ndarray | None = None
         self.retries_ = 0
         self.decisions_ = 0
@@ -153,6 +175,20 @@ class OnlineExecutor:
             np.linalg.norm(d[:3] - goal[:3]) < self.position_tol
             and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
         )
+
+    def _final_held(self, d: np.ndarray, state: int) -> bool:
+        """Whether the sensed depth, orientation and force match a (final) state's mean."""
+        goal = self.planner.means[state]
+        if abs(d[2] - goal[2]) > self.position_tol:
+            return False
+        if _rotation_error(d[3:6], goal[3:6]) > self.final_rotation_tol:
+            return False
+        if goal.shape[0] < 9:
+            return True
+        tol = np.full(3, self.force_tol)
+        if self.force_std is not None:
+            tol = np.maximum(tol, 3.0 * self.force_std[state])
+        return bool(np.all(np.abs(d[6:9] - goal[6:9]) <= tol))
 
     def _decide(self, d: np.ndarray, outcome: str) -> None:
         if outcome == "stuck" and self._target is not None:
@@ -193,7 +229,9 @@ class OnlineExecutor:
             self._still_time = self._still_time + self.dt if still else 0.0
             reached = self._reached(d, self._target)
             at_final = self.planner.is_final[self._target]
-            if at_final and reached and self._still_time >= self.hold_time:
+            held = still and any(self._final_held(d, f) for f in self.planner.final_states)
+            self._held_time = self._held_time + self.dt if held else 0.0
+            if self._held_time >= self.hold_time:
                 self.done_ = True
             elif not self.done_:
                 if reached and not at_final:

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["write_figures", "plot_demos", "plot_transition_graph", "plot_state_path"]
+__all__ = ["write_task_figures", "plot_demos", "plot_transition_graph", "plot_state_path"]
 
 DT = 0.01
 
@@ -88,50 +88,54 @@ def plot_state_path(ax, trace, n_states: int, title: str) -> None:
     ax.legend(fontsize=7)
 
 
-def write_figures(out: Path, tasks, demos: dict, records: list[dict]) -> list[Path]:
-    """Write the study's PNG figures into ``<out>/figures``; returns their paths."""
-    from netlfd.studies.insertion import load_keypoint_model
+def write_task_figures(folder: Path, task: str, demos, model=None, trials=()) -> list[Path]:
+    """Write one task's PNG figures into ``folder``; returns their paths.
 
-    folder = Path(out) / "figures"
+    Parameters
+    ----------
+    folder : Path
+    task : str
+        Used in titles and file names.
+    demos : sequence of ndarray, each shape (T_m, 9)
+        The demonstrations (m, rad, N; bottleneck frame).
+    model : object, optional
+        The key-point HMM's arrays (``means_``, ``transmat_``, ``final_states_``, ``n_demos_``,
+        ``keypoint_demo``, ``keypoint_index``); without it only the demonstrations are drawn.
+    trials : sequence of dict
+        oHMM-PA trial records (``{"unit": {...}, "result": {"success", "retries", "trace"}}``); the most
+        instructive one (a success after retries, else any success, else the first) is drawn.
+    """
+    folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    for task in tasks:
-        model_file = Path(out) / "models" / f"{task}_ohmm.npz"
-        model = load_keypoint_model(out, task) if model_file.exists() else None
-        fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
-        plot_demos(axes, demos[task], model)
-        axes[0].set_title(f"{task}: demonstrations and key points (bottleneck frame)")
+    fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+    plot_demos(axes, demos, model)
+    axes[0].set_title(f"{task}: demonstrations and key points (bottleneck frame)")
+    fig.tight_layout()
+    paths.append(folder / f"{task}_demos.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    if model is None:
+        return paths
+    fig, ax = plt.subplots(figsize=(7, 4))
+    plot_transition_graph(ax, model)
+    fig.tight_layout()
+    paths.append(folder / f"{task}_hmm.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    trials = sorted(trials, key=lambda r: (-r["result"]["success"], -min(r["result"]["retries"], 5)))
+    if trials:
+        r = trials[0]
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        outcome = "success" if r["result"]["success"] else "failure"
+        plot_state_path(
+            ax,
+            r["result"]["trace"],
+            len(model.means_),
+            f"{task}, pose {r['unit']['pose']}: oHMM-PA state path ({outcome})",
+        )
         fig.tight_layout()
-        paths.append(folder / f"{task}_demos.png")
+        paths.append(folder / f"{task}_trial.png")
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
-        if model is None:
-            continue
-        fig, ax = plt.subplots(figsize=(7, 4))
-        plot_transition_graph(ax, model)
-        fig.tight_layout()
-        paths.append(folder / f"{task}_hmm.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
-        trials = [
-            r
-            for r in records
-            if r["unit"]["task"] == task and r["unit"]["method"] == "ohmm-pa" and r["result"].get("trace")
-        ]
-        if trials:
-            # the most instructive trial: a success after retries, else any success, else the first
-            trials.sort(key=lambda r: (-r["result"]["success"], -min(r["result"]["retries"], 5)))
-            r = trials[0]
-            fig, ax = plt.subplots(figsize=(7, 3.5))
-            outcome = "success" if r["result"]["success"] else "failure"
-            plot_state_path(
-                ax,
-                r["result"]["trace"],
-                len(model.means_),
-                f"{task}, pose {r['unit']['pose']}: oHMM-PA state path ({outcome})",
-            )
-            fig.tight_layout()
-            paths.append(folder / f"{task}_trial.png")
-            fig.savefig(paths[-1], dpi=110)
-            plt.close(fig)
     return paths

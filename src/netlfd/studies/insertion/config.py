@@ -1,0 +1,168 @@
+"""What the insertion study compares and with which settings: methods, tasks, the paper's figures, the config.
+
+Methods
+-------
+``ohmm-pa`` / ``ohmm-pa-exact``
+    Key-point HMM and the online executor with the paper's greedy or the shortest-path planner; a commanded
+    wrench (the negated force of the targeted key point) on the plug and key tasks, as in the paper.
+``gmm10`` / ``gmm49``
+    GMR of the pose given time on a 10- / 49-state GMM of (t, pose), each demonstration's time stretched to
+    the mean duration, replayed at 100 Hz.
+``hsmm10``
+    A 10-state HSMM of the pose; the state sequence from its forward variable without observations, tracked
+    by LQT (double integrator per pose coordinate), as in the pbdlib-style reproduction.
+``<method>+w`` (ablation beyond the paper)
+    The same method with a wrench channel on all four tasks: the baselines' models are fitted on (pose,
+    force) and command the negated regressed force; ``ohmm-pa+w`` commands its key points' negated force on
+    the gear and screw too (on plug and key it is ``ohmm-pa``, so it is not run there).
+
+The paper's offline baselines are not evaluated on the plug ("the high force requirement prevented a full
+power plug insertion"); neither are ours without a wrench channel: the ``+w`` ablation gives the figure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "ABLATION_METHODS",
+    "ALL_TASKS",
+    "BASELINES",
+    "DEFAULT_METHODS",
+    "FORCE_TASKS",
+    "METHODS",
+    "NOT_EVALUATED_REASON",
+    "PAPER_METHODS",
+    "PAPER_STATES",
+    "PAPER_TABLE",
+    "InsertionStudyConfig",
+    "base_method",
+    "commands_wrench",
+    "is_run",
+    "pose_seed",
+]
+
+PAPER_METHODS = ("ohmm-pa", "ohmm-pa-exact", "gmm10", "gmm49", "hsmm10")
+ABLATION_METHODS = ("ohmm-pa+w", "gmm10+w", "gmm49+w", "hsmm10+w")
+METHODS = PAPER_METHODS + ABLATION_METHODS
+#: What ``netlfd study insertion`` runs unless told otherwise: the paper's comparison and the ablation.
+DEFAULT_METHODS = ("ohmm-pa", "gmm10", "gmm49", "hsmm10") + ABLATION_METHODS
+BASELINES = ("gmm10", "gmm49", "hsmm10")
+ALL_TASKS = ("gear", "plug", "key", "screw")
+#: Tasks on which the paper commanded an external wrench (oHMM-PA only).
+FORCE_TASKS = ("plug", "key")
+#: Table I of the paper (success rates in %, 20 poses; None: not evaluated), for comparison only.
+PAPER_TABLE = {
+    "gear": {"ohmm-pa": 95, "hsmm10": 25, "gmm10": 20, "gmm49": 50},
+    "plug": {"ohmm-pa": 95, "hsmm10": None, "gmm10": None, "gmm49": None},
+    "key": {"ohmm-pa": 90, "hsmm10": 70, "gmm10": 50, "gmm49": 30},
+    "screw": {"ohmm-pa": 95, "hsmm10": 65, "gmm10": 60, "gmm49": 60},
+}
+#: Key-point states per task reported in the paper (Sec. IV).
+PAPER_STATES = {"gear": 48, "plug": 39, "key": 82, "screw": 35}
+NOT_EVALUATED_REASON = (
+    "not evaluated, as in the paper: a pose-only offline trajectory cannot give the plug's insertion force "
+    "(see the +w ablation)"
+)
+#: Evaluation pose seeds of one study seed are ``POSES_PER_SEED * seed + pose``.
+POSES_PER_SEED = 1000
+
+
+def base_method(method: str) -> str:
+    """The method without the ablation's ``+w`` suffix."""
+    return method.removesuffix("+w")
+
+
+def commands_wrench(task: str, method: str) -> bool:
+    """Whether ``method`` commands a wrench on ``task``."""
+    if method.endswith("+w"):
+        return True
+    return method.startswith("ohmm-pa") and task in FORCE_TASKS
+
+
+def is_run(task: str, method: str) -> bool:
+    """Whether the study runs ``method`` on ``task`` (not: baselines without wrench on the plug, as the paper;
+    ``ohmm-pa+w`` where it equals ``ohmm-pa``)."""
+    if task == "plug" and method in BASELINES:
+        return False
+    return not (method == "ohmm-pa+w" and task in FORCE_TASKS)
+
+
+def pose_seed(seed: int, pose: int) -> int:
+    """Object pose seed of evaluation pose ``pose`` of study seed ``seed`` (disjoint per seed)."""
+    return POSES_PER_SEED * seed + pose
+
+
+@dataclass
+class InsertionStudyConfig:
+    """Everything that determines the study's results (stored in the results folder).
+
+    Attributes
+    ----------
+    tasks : list of str
+    poses : int
+        Object poses per task, method and seed (at most 1000).
+    seed : int
+        First seed: seed ``seed + k`` (k < ``seeds``) records its own demonstrations and trains its own
+        models.
+    seeds : int
+        Number of seeds; each repeats demonstrations, models and poses.
+    pose_seed : int or None
+        First seed of the evaluation poses (default: ``seed``), so that the poses can change while the
+        demonstrations stay.
+    n_demos : int
+    methods : list of str
+    angle_deg, min_distance : float
+        Key-point extraction (Eq. 3-4).
+    hmm_iter : int
+        Baum-Welch iterations of the key-point HMM.
+    time_limit_s : float or None
+        Trial time limit; None keeps each task's own.
+    coarse : str
+        Coarse-stage model of the bottleneck error (:class:`netlfd.envs.InsertionParams`).
+    """
+
+    tasks: list[str] = field(default_factory=lambda: list(ALL_TASKS))
+    poses: int = 20
+    seed: int = 0
+    seeds: int = 1
+    pose_seed: int | None = None
+    n_demos: int = 5
+    methods: list[str] = field(default_factory=lambda: list(DEFAULT_METHODS))
+    angle_deg: float = 45.0
+    min_distance: float = 0.3
+    hmm_iter: int = 20
+    time_limit_s: float | None = None
+    coarse: str = "gaussian"
+
+    @property
+    def seed_list(self) -> list[int]:
+        """The study's demonstration seeds."""
+        return [self.seed + k for k in range(self.seeds)]
+
+    def pose_seed_of(self, seed: int, pose: int) -> int:
+        """World seed of evaluation pose ``pose`` under demonstration seed ``seed``."""
+        first = self.seed if self.pose_seed is None else self.pose_seed
+        return pose_seed(first + (seed - self.seed), pose)
+
+    def check(self) -> None:
+        """Refuse unknown tasks or methods and impossible counts (ValueError)."""
+        from netlfd.envs.tasks import TASKS
+
+        for task in self.tasks:
+            if task not in ALL_TASKS:
+                raise ValueError(f"unknown task {task!r}; choose from {ALL_TASKS}")
+            if task not in TASKS:
+                raise ValueError(f"task {task!r} is not available in netlfd.envs yet ({sorted(TASKS)})")
+        for method in self.methods:
+            if method not in METHODS:
+                raise ValueError(f"unknown method {method!r}; choose from {METHODS}")
+        if not 1 <= self.poses <= POSES_PER_SEED:
+            raise ValueError(f"poses must be in 1..{POSES_PER_SEED}, got {self.poses}")
+        if self.seeds < 1:
+            raise ValueError(f"seeds must be at least 1, got {self.seeds}")
+        from netlfd.envs.insertion import COARSE_MODELS
+
+        if self.coarse not in COARSE_MODELS:
+            hint = " (the visual coarse stage is not built yet)" if self.coarse == "vision" else ""
+            raise ValueError(f"unknown coarse model {self.coarse!r}{hint}; choose from {COARSE_MODELS}")

@@ -1,0 +1,152 @@
+"""Demonstrations and trained models of the insertion study, on disk per task and seed.
+
+``<out>/demos/<task>_s<seed>.h5`` holds the recorded demonstrations; ``<out>/models/`` the key-point HMM
+(``<task>_s<seed>_ohmm.npz``), each baseline's trajectory (``<task>_s<seed>_<method>.npz``) and the facts
+the report needs (``<task>_s<seed>.json``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import h5py
+import numpy as np
+
+from netlfd.studies.insertion.baselines import gmr_trajectory, hsmm_lqt_trajectory
+from netlfd.studies.insertion.config import InsertionStudyConfig, base_method
+
+__all__ = [
+    "keypoint_facts",
+    "load_baseline",
+    "load_keypoint_model",
+    "load_or_record_demos",
+    "prepare_models",
+]
+
+
+def _stem(task: str, seed: int) -> str:
+    return f"{task}_s{seed}"
+
+
+def load_or_record_demos(out: Path, task: str, n_demos: int, seed: int) -> list[np.ndarray]:
+    """The task's demonstrations of one seed: read from ``<out>/demos`` or recorded and written there."""
+    from netlfd.envs.demonstrator import demonstrate
+
+    path = Path(out) / "demos" / f"{_stem(task, seed)}.h5"
+    if path.exists():
+        with h5py.File(path, "r") as f:
+            return [f["demos"][name][()] for name in sorted(f["demos"], key=int)]
+    demos = demonstrate(task, n_demos=n_demos, seed=seed)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".h5.tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["task"] = task
+        f.attrs["seed"] = seed
+        f.attrs["rate_hz"] = 100.0
+        f.attrs["channels"] = "x,y,z,r_x,r_y,r_z,F_x,F_y,F_z (m, rad, N; bottleneck frame)"
+        group = f.create_group("demos")
+        for m, d in enumerate(demos):
+            group.create_dataset(str(m), data=d)
+    tmp.replace(path)
+    return demos
+
+
+def keypoint_facts(demos: list[np.ndarray], angle_deg: float, min_distance: float) -> dict:
+    """What sets the key-point count: normalising scales, the angle test's pass rate, counts per channels.
+
+    Returns
+    -------
+    dict
+        ``scale`` (9,) l_norm per variable (m, rad, N); ``angle_pass`` share of interior samples that pass
+        the angle test; ``n_pose_only`` / ``n_force_only`` key points extracted from the pose (6) or force
+        (3) channels alone with the same theta and Delta_min.
+    """
+    from netlfd.online.keypoints import angle_candidates, extract_keypoints, normalisation_scale
+
+    scale = normalisation_scale(demos)
+    passed = [angle_candidates(d / scale, angle_deg)[1:-1] for d in demos]
+    return {
+        "scale": scale.tolist(),
+        "angle_pass": float(np.mean(np.concatenate(passed))),
+        "n_pose_only": extract_keypoints([d[:, :6] for d in demos], angle_deg, min_distance).n_points,
+        "n_force_only": extract_keypoints([d[:, 6:] for d in demos], angle_deg, min_distance).n_points,
+    }
+
+
+def prepare_models(
+    out: Path, task: str, seed: int, demos: list[np.ndarray], cfg: InsertionStudyConfig
+) -> dict:
+    """Train every method's model on one seed's demonstrations and write it to ``<out>/models``.
+
+    Returns
+    -------
+    dict
+        Facts for the report: key-point states, samples per demonstration, :func:`keypoint_facts`.
+    """
+    from netlfd.online.keypoint_hmm import KeyPointHMM
+
+    models = Path(out) / "models"
+    models.mkdir(parents=True, exist_ok=True)
+    stem = _stem(task, seed)
+    info_path = models / f"{stem}.json"
+    if info_path.exists():
+        return json.loads(info_path.read_text())
+    bases = {base_method(m) for m in cfg.methods}
+    info: dict = {"task": task, "seed": seed, "demo_lengths": [len(d) for d in demos]}
+    if bases & {"ohmm-pa", "ohmm-pa-exact"}:
+        khmm = KeyPointHMM(
+            angle_deg=cfg.angle_deg, min_distance=cfg.min_distance, n_iter=cfg.hmm_iter, random_state=seed
+        ).fit(demos)
+        kp = khmm.keypoints_
+        np.savez(
+            models / f"{stem}_ohmm.npz",
+            means=khmm.means_,
+            covariances=khmm.covariances_,
+            transmat=khmm.transmat_,
+            startprob=khmm.startprob_,
+            final_states=khmm.final_states_,
+            n_demos=np.int64(khmm.n_demos_),
+            keypoint_demo=kp.demo,
+            keypoint_index=kp.index,
+            scale=kp.scale,
+            monitor=np.asarray(khmm.hmm_.monitor_.history),
+        )
+        info["n_states"] = kp.n_points
+        info.update(keypoint_facts(demos, cfg.angle_deg, cfg.min_distance))
+    for method in cfg.methods:
+        base = base_method(method)
+        if base not in ("gmm10", "gmm49", "hsmm10"):
+            continue
+        with_force = method.endswith("+w")
+        if base == "hsmm10":
+            pose, force = hsmm_lqt_trajectory(demos, 10, seed, with_force)
+        else:
+            pose, force = gmr_trajectory(demos, int(base[3:]), seed, with_force)
+        arrays = {"pose": pose} if force is None else {"pose": pose, "force": force}
+        np.savez(models / f"{stem}_{method}.npz", **arrays)
+    info_path.write_text(json.dumps(info))
+    return info
+
+
+def load_keypoint_model(out: Path, task: str, seed: int) -> SimpleNamespace:
+    """The trained key-point HMM's arrays (``means_``, ``covariances_``, ``transmat_``, ...)."""
+    with np.load(Path(out) / "models" / f"{_stem(task, seed)}_ohmm.npz", allow_pickle=False) as f:
+        return SimpleNamespace(
+            means_=f["means"],
+            covariances_=f["covariances"],
+            transmat_=f["transmat"],
+            startprob_=f["startprob"],
+            final_states_=f["final_states"],
+            n_demos_=int(f["n_demos"]),
+            keypoint_demo=f["keypoint_demo"],
+            keypoint_index=f["keypoint_index"],
+            monitor=f["monitor"],
+        )
+
+
+def load_baseline(out: Path, task: str, seed: int, method: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """A baseline's offline trajectory: pose (T, 6) and regressed force (T, 3) or None."""
+    with np.load(Path(out) / "models" / f"{_stem(task, seed)}_{method}.npz", allow_pickle=False) as f:
+        return f["pose"], (f["force"] if "force" in f else None)

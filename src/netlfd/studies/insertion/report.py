@@ -1,0 +1,249 @@
+"""``report.md`` of the insertion study: Table I over seeds x poses, ablation, stops, failures, states."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from netlfd.studies.insertion.config import (
+    ABLATION_METHODS,
+    FORCE_TASKS,
+    NOT_EVALUATED_REASON,
+    PAPER_STATES,
+    PAPER_TABLE,
+    InsertionStudyConfig,
+    base_method,
+    is_run,
+)
+
+__all__ = ["failure_mode", "wilson", "write_report"]
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a success rate k/n (95 %)."""
+    if n == 0:
+        return (np.nan, np.nan)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def failure_mode(task: str, stop: str, progress: dict) -> str:
+    """Name what went wrong in a failed trial from the world's final state (thresholds: the task defaults).
+
+    Parameters
+    ----------
+    task : str
+    stop : {"done", "end", "timeout"}
+        How the robot stopped; "done" (the executor believed it had finished) is named a false done.
+    progress : dict
+        The world's :meth:`~netlfd.envs.InsertionEnv.progress` at the stop (m, rad).
+    """
+    from netlfd.envs.tasks import TASKS
+
+    p = TASKS[task].params_class()
+    g = progress
+    if task == "gear":
+        if g["height"] > p.spline_length:
+            what = "gear stopped above the splines (misaligned in yaw or position)"
+        elif g["height"] > p.seated_tolerance:
+            what = "gear jammed part-way down the splines"
+        else:
+            what = "gear seated off axis"
+    elif task == "key":
+        if g["depth"] < p.inserted_depth:
+            what = "key not inserted"
+        elif g["turn"] < np.deg2rad(p.turn_deg):
+            what = "key inserted, not turned to 80 deg"
+        else:
+            what = "key turned but off axis"
+    elif task == "screw":
+        what = "screw not driven (bit never gripped)" if g["advance"] < 0.0005 else "screw partly fastened"
+    else:
+        what = "pins not home" if g["depth"] < p.inserted_fraction * p.pin_length else "pins home but tilted"
+    return (
+        f"{what}; false done"
+        if stop == "done"
+        else f"{what}; {'trajectory ended' if stop == 'end' else 'time limit'}"
+    )
+
+
+def _cell(rows: list[dict], seeds: list[int], task: str, method: str) -> str:
+    mine = [r for r in rows if r["task"] == task and r["method"] == method]
+    if not is_run(task, method):
+        return "n/e" if base_method(method) == method else "= ohmm-pa"
+    k, n = sum(r["success"] for r in mine), len(mine)
+    if n == 0:
+        return "-"
+    lo, hi = wilson(k, n)
+    per_seed = []
+    for s in seeds:
+        hits = [r["success"] for r in mine if r["seed"] == s]
+        if hits:
+            per_seed.append(f"{100 * np.mean(hits):.0f}")
+    return f"{100 * k / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}] ({k}/{n}; seeds {'/'.join(per_seed)})"
+
+
+def _table(rows, seeds, tasks, methods, with_paper: bool) -> list[str]:
+    lines = ["| task | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    for task in tasks:
+        cells = []
+        for method in methods:
+            cell = _cell(rows, seeds, task, method)
+            if with_paper and not method.endswith("exact"):
+                paper = PAPER_TABLE.get(task, {}).get(method)
+                cell += f" [{'n/e' if paper is None else f'{paper} %'}]"
+            cells.append(cell)
+        lines.append(f"| {task} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _stops(rows, tasks, methods) -> list[str]:
+    lines = [
+        "| task | method | trials | success | mean time (s) | mean retries | stops done / end / time limit "
+        "| false done |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for task in tasks:
+        for method in methods:
+            mine = [r for r in rows if r["task"] == task and r["method"] == method]
+            if not mine:
+                continue
+            stops = Counter(r["stop"] for r in mine)
+            duration = np.mean([r["duration_s"] for r in mine])
+            retries = np.mean([r["retries"] for r in mine])
+            false_done = sum(r["false_done"] for r in mine)
+            lines.append(
+                f"| {task} | {method} | {len(mine)} | {sum(r['success'] for r in mine)} | "
+                f"{duration:.1f} | {retries:.1f} | "
+                f"{stops['done']} / {stops['end']} / {stops['timeout']} | {false_done} |"
+            )
+    return lines
+
+
+def _failures(rows, progress, tasks, methods) -> list[str]:
+    lines = []
+    for task in tasks:
+        for method in methods:
+            failed = [r for r in rows if r["task"] == task and r["method"] == method and not r["success"]]
+            if not failed:
+                continue
+            modes = Counter(failure_mode(task, r["stop"], progress[_key(r)]) for r in failed)
+            ranked = "; ".join(f"{mode} x{n}" for mode, n in modes.most_common())
+            lines.append(f"- **{task} / {method}** ({len(failed)} failed): {ranked}")
+    return lines
+
+
+def _key(r: dict) -> tuple:
+    return (r["task"], r["method"], r["seed"], r["pose"])
+
+
+def _span(infos: list[dict], i0: int, i1: int, gain: float) -> str:
+    values = [gain * v for info in infos for v in info["scale"][i0:i1]]
+    return f"{min(values):.2g}-{max(values):.2g}"
+
+
+def _states(infos: dict, tasks, seeds) -> list[str]:
+    lines = [
+        "| task | states per seed | mean | paper | from pose only | from force only | angle test passed "
+        "| l_norm x, y (mm) | l_norm r_x, r_y (deg) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task in tasks:
+        mine = [infos[(task, s)] for s in seeds if "n_states" in infos.get((task, s), {})]
+        if not mine:
+            continue
+        counts = [i["n_states"] for i in mine]
+
+        lines.append(
+            f"| {task} | {', '.join(map(str, counts))} | {np.mean(counts):.0f} | {PAPER_STATES[task]} | "
+            f"{np.mean([i['n_pose_only'] for i in mine]):.0f} | "
+            f"{np.mean([i['n_force_only'] for i in mine]):.0f} | "
+            f"{100 * np.mean([i['angle_pass'] for i in mine]):.0f} % | {_span(mine, 0, 2, 1e3)} | "
+            f"{_span(mine, 3, 5, np.rad2deg(1.0))} |"
+        )
+    return lines
+
+
+def write_report(
+    out: Path,
+    cfg: InsertionStudyConfig,
+    rows: list[dict],
+    infos: dict,
+    figures: list[Path],
+    progress: dict,
+) -> Path:
+    """Write ``report.md``.
+
+    Parameters
+    ----------
+    out : Path
+    cfg : InsertionStudyConfig
+    rows : list of dict
+        One per trial: task, method, seed, pose, success, stop, false_done, duration_s, retries.
+    infos : dict
+        (task, seed) -> facts of :func:`~netlfd.studies.insertion.models.prepare_models`.
+    figures : list of Path
+    progress : dict
+        (task, method, seed, pose) -> the world's progress measures at the stop.
+    """
+    seeds = cfg.seed_list
+    paper = [m for m in cfg.methods if m not in ABLATION_METHODS]
+    ablation = [m for m in cfg.methods if m in ABLATION_METHODS]
+    lines = [
+        "# oHMM-PA insertion study",
+        "",
+        f"{cfg.poses} object poses per task, method and seed; seeds {', '.join(map(str, seeds))} (each "
+        f"with its own {cfg.n_demos} scripted kinesthetic demonstrations, models and poses); simulated "
+        "Panda (MuJoCo) with the same Cartesian impedance controller and time limit for every method; "
+        f"coarse-stage bottleneck error: {cfg.coarse}. The robot stops on what it senses; success is then "
+        "judged from the object's state. Paper values (real robot, 20 poses, one run) for comparison only.",
+        "",
+        "## Table I: success rate, as in the paper",
+        "",
+        *_table(rows, seeds, cfg.tasks, paper, with_paper=True),
+        "",
+        "Cells: success over seeds x poses [95 % Wilson interval] (successes/trials; rate per seed) "
+        "[paper's Table I]. n/e: " + NOT_EVALUATED_REASON + ".",
+    ]
+    if ablation:
+        lines += [
+            "",
+            "## Ablation: every method with a wrench channel on all four tasks",
+            "",
+            *_table(rows, seeds, cfg.tasks, ablation, with_paper=False),
+            "",
+            "Each baseline's model is fitted on (pose, force) and commands the negated regressed force; "
+            f"ohmm-pa+w commands its key points' negated force on every task (on {', '.join(FORCE_TASKS)} it "
+            "is ohmm-pa).",
+        ]
+    lines += ["", "## Stops, time and retries", "", *_stops(rows, cfg.tasks, cfg.methods)]
+    lines += [
+        "",
+        "Stops: done = the executor held a final state in pose and wrench; end = an offline trajectory "
+        "played out and the arm still; time limit. A false done is a done stop the world does not confirm.",
+        "",
+        "## Failure modes (ranked, from the world's state at the stop)",
+        "",
+        *_failures(rows, progress, cfg.tasks, cfg.methods),
+        "",
+        "## Key-point states",
+        "",
+        *_states(infos, cfg.tasks, seeds),
+        "",
+        "From pose / force only: key points extracted from those channels alone (same theta, Delta_min); "
+        "angle test passed: share of samples that are candidates; l_norm: Eq. 1's normalising scales.",
+        "",
+        f"Settings: theta = {cfg.angle_deg} deg, Delta_min = {cfg.min_distance}; Baum-Welch {cfg.hmm_iter} "
+        "iterations.",
+        "",
+        "## Figures",
+        "",
+        *[f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in figures],
+    ]
+    path = Path(out) / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,119 @@
+"""Run the insertion study: demonstrations and models per task and seed, one work unit per trial, the report.
+
+For each seed and task: five scripted kinesthetic demonstrations (recorded once, kept in ``<out>/demos``),
+the models trained on them (``<out>/models``), then one work unit per method and object pose, run by
+:func:`netlfd.studies.runner.run_units` (joblib or Dask, checkpointed, resumable). ``results.csv`` has one
+row per trial; ``report.md`` the tables.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict
+from functools import partial
+from pathlib import Path
+
+from netlfd.studies.insertion.config import InsertionStudyConfig, is_run
+from netlfd.studies.insertion.models import load_keypoint_model, load_or_record_demos, prepare_models
+from netlfd.studies.insertion.report import write_report
+from netlfd.studies.insertion.trials import run_trial
+from netlfd.studies.runner import prepare_folder, run_units
+
+__all__ = ["RESULT_COLUMNS", "plan_units", "run_insertion_study"]
+
+RESULT_COLUMNS = (
+    "task", "method", "seed", "pose", "pose_seed", "success", "stop", "false_done", "duration_s", "retries"
+)  # fmt: skip
+
+
+def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
+    """The study's work units: every task x method x seed x pose that the study runs."""
+    return [
+        {
+            "task": task,
+            "method": method,
+            "seed": seed,
+            "pose": pose,
+            "pose_seed": cfg.pose_seed_of(seed, pose),
+            "time_limit_s": cfg.time_limit_s,
+            "coarse": cfg.coarse,
+        }
+        for seed in cfg.seed_list
+        for task in cfg.tasks
+        for method in cfg.methods
+        if is_run(task, method)
+        for pose in range(cfg.poses)
+    ]
+
+
+def _figures(out: Path, cfg: InsertionStudyConfig, demos: dict, records: list[dict]) -> list[Path]:
+    """The first seed's figures per task: demonstrations, the HMM, an instructive oHMM-PA trial."""
+    from netlfd.plots.insertion import write_task_figures
+
+    seed = cfg.seed
+    paths = []
+    for task in cfg.tasks:
+        model_file = out / "models" / f"{task}_s{seed}_ohmm.npz"
+        model = load_keypoint_model(out, task, seed) if model_file.exists() else None
+        trials = [
+            r
+            for r in records
+            if r["unit"]["task"] == task
+            and r["unit"]["seed"] == seed
+            and r["unit"]["method"] == "ohmm-pa"
+            and r["result"].get("trace")
+        ]
+        paths += write_task_figures(out / "figures", task, demos[(task, seed)], model, trials)
+    return paths
+
+
+def run_insertion_study(
+    cfg: InsertionStudyConfig,
+    out: Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run (or resume) the study and write ``results.csv``, ``report.md`` and figures into ``out``.
+
+    Returns
+    -------
+    Path
+        The report.
+    """
+    cfg.check()
+    out = Path(out)
+    config = asdict(cfg)
+    prepare_folder(out, config)  # refuse another configuration before writing anything
+    infos, demos = {}, {}
+    for seed in cfg.seed_list:
+        for task in cfg.tasks:
+            demos[(task, seed)] = load_or_record_demos(out, task, cfg.n_demos, seed)
+            infos[(task, seed)] = prepare_models(out, task, seed, demos[(task, seed)], cfg)
+    records = run_units(
+        partial(run_trial, out=str(out.resolve())),
+        plan_units(cfg),
+        out,
+        config,
+        workers=workers,
+        scheduler=scheduler,
+        description="insertion trials",
+        progress=progress,
+    )
+    rows = [
+        {k: r["unit"][k] for k in ("task", "method", "seed", "pose", "pose_seed")}
+        | {k: r["result"][k] for k in ("success", "stop", "false_done", "retries")}
+        | {"duration_s": round(r["result"]["duration_s"], 3)}
+        for r in records
+    ]
+    with open(out / "results.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(RESULT_COLUMNS))
+        writer.writeheader()
+        writer.writerows(rows)
+    finals = {
+        (r["unit"]["task"], r["unit"]["method"], r["unit"]["seed"], r["unit"]["pose"]): r["result"][
+            "progress"
+        ]
+        for r in records
+    }
+    return write_report(out, cfg, rows, infos, _figures(out, cfg, demos, records), finals)

@@ -68,7 +68,8 @@ def hsmm_lqt_trajectory(
     double integrator per pose coordinate, from rest at the bottleneck) follows the selected states' means
     with their precisions, which brings the trajectory to the final state's mean (an average of the means
     by the forward variable instead stops short of it). With ``with_force`` the HSMM is fitted on (pose,
-    force) and the force is the forward variable's average of the states' force means.
+    force) and the force is the force mean of the state that LQT tracks at each step (as oHMM-PA commands
+    its targeted key point's force).
 
     Parameters
     ----------
@@ -94,5 +95,5 @@ def hsmm_lqt_trajectory(
     n_steps = max(len(d) for d in demos)
     lqt = LQT(dt=DT, n_dims=6, order=2, control_cost=control_cost)
     rep = reproduce(hsmm, lqt, n_steps, dims=list(range(6)), x0=np.zeros(6))
-    force = rep.activations @ hsmm.means_[:, 6:9] if with_force else None
+    force = hsmm.means_[rep.states, 6:9] if with_force else None
     return rep.trajectory[:, :6], force

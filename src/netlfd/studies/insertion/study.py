@@ -9,9 +9,12 @@ row per trial; ``report.md`` the tables.
 from __future__ import annotations
 
 import csv
+import os
 from dataclasses import asdict
 from functools import partial
 from pathlib import Path
+
+from joblib import Parallel, delayed
 
 from netlfd.studies.insertion.config import InsertionStudyConfig, is_run
 from netlfd.studies.insertion.models import load_keypoint_model, load_or_record_demos, prepare_models
@@ -44,6 +47,12 @@ def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
         if is_run(task, method)
         for pose in range(cfg.poses)
     ]
+
+
+def _prepare(out: Path, task: str, seed: int, cfg: InsertionStudyConfig) -> tuple[list, dict]:
+    """One task and seed's demonstrations and models (a joblib job: seeds and tasks are independent)."""
+    demos = load_or_record_demos(out, task, cfg.n_demos, seed)
+    return demos, prepare_models(out, task, seed, demos, cfg)
 
 
 def _figures(out: Path, cfg: InsertionStudyConfig, demos: dict, records: list[dict]) -> list[Path]:
@@ -85,11 +94,11 @@ def run_insertion_study(
     out = Path(out)
     config = asdict(cfg)
     prepare_folder(out, config)  # refuse another configuration before writing anything
-    infos, demos = {}, {}
-    for seed in cfg.seed_list:
-        for task in cfg.tasks:
-            demos[(task, seed)] = load_or_record_demos(out, task, cfg.n_demos, seed)
-            infos[(task, seed)] = prepare_models(out, task, seed, demos[(task, seed)], cfg)
+    pairs = [(task, seed) for seed in cfg.seed_list for task in cfg.tasks]
+    jobs = min(len(pairs), workers or os.cpu_count() or 1)
+    prepared = Parallel(n_jobs=jobs)(delayed(_prepare)(out, task, seed, cfg) for task, seed in pairs)
+    demos = {pair: d for pair, (d, _) in zip(pairs, prepared, strict=True)}
+    infos = {pair: i for pair, (_, i) in zip(pairs, prepared, strict=True)}
     records = run_units(
         partial(run_trial, out=str(out.resolve())),
         plan_units(cfg),

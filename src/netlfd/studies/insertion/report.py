@@ -9,6 +9,7 @@ import numpy as np
 
 from netlfd.studies.insertion.config import (
     ABLATION_METHODS,
+    BASELINES,
     FORCE_TASKS,
     NOT_EVALUATED_REASON,
     PAPER_STATES,
@@ -93,11 +94,44 @@ def _table(rows, seeds, tasks, methods, with_paper: bool) -> list[str]:
         cells = []
         for method in methods:
             cell = _cell(rows, seeds, task, method)
-            if with_paper and not method.endswith("exact"):
+            if with_paper and not method.endswith("exact") and is_run(task, method):
                 paper = PAPER_TABLE.get(task, {}).get(method)
                 cell += f" [{'n/e' if paper is None else f'{paper} %'}]"
             cells.append(cell)
         lines.append(f"| {task} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _rate(rows, task: str, method: str, seed: int) -> float:
+    hits = [r["success"] for r in rows if r["task"] == task and r["method"] == method and r["seed"] == seed]
+    return float(np.mean(hits)) if hits else np.nan
+
+
+def _effects(rows, seeds, tasks, methods) -> list[str]:
+    """oHMM-PA minus the best baseline of the same wrench setting, per seed: does one seed carry it?"""
+    lines = [
+        "| task | comparison | difference per seed (points) | mean | sign in every seed |",
+        "|---|---|---|---|---|",
+    ]
+    for task in tasks:
+        for ours, others in (("ohmm-pa", BASELINES), ("ohmm-pa+w", tuple(f"{b}+w" for b in BASELINES))):
+            mine = ours if is_run(task, ours) else "ohmm-pa"
+            rivals = [m for m in others if m in methods and is_run(task, m)]
+            if mine not in methods or not rivals:
+                continue
+            diffs = []
+            for seed in seeds:
+                best = max(_rate(rows, task, m, seed) for m in rivals)
+                diffs.append(100 * (_rate(rows, task, mine, seed) - best))
+            diffs = np.array(diffs)
+            if np.isnan(diffs).any():
+                continue
+            same = bool(np.all(diffs > 0) or np.all(diffs < 0))
+            per_seed = ", ".join(f"{d:+.0f}" for d in diffs)
+            lines.append(
+                f"| {task} | {mine} - best of {', '.join(rivals)} | {per_seed} | "
+                f"{diffs.mean():+.0f} | {'yes' if same else 'no'} |"
+            )
     return lines
 
 
@@ -220,6 +254,15 @@ def write_report(
             f"ohmm-pa+w commands its key points' negated force on every task (on {', '.join(FORCE_TASKS)} it "
             "is ohmm-pa).",
         ]
+    lines += [
+        "",
+        "## Effect per seed: oHMM-PA against the best baseline",
+        "",
+        *_effects(rows, seeds, cfg.tasks, cfg.methods),
+        "",
+        "Difference of success rates (percentage points) per seed, against the best baseline of that seed; "
+        "an effect carried by one seed shows as mixed signs.",
+    ]
     lines += ["", "## Stops, time and retries", "", *_stops(rows, cfg.tasks, cfg.methods)]
     lines += [
         "",

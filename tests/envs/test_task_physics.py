@@ -90,3 +90,29 @@ def test_rollouts_are_reproducible():
         return np.array([env.step(np.array([0.0, 0.0, 0.0001 * k, 0, 0, 0])).d for k in range(100)])
 
     np.testing.assert_array_equal(run(), run())
+
+
+def test_screw_bit_drops_into_the_recess_within_a_fraction_of_a_turn():
+    # As with a real cross recess: a bit pressed on the head off the slot and turned drops in as it lines up,
+    # i.e. within the angle to the next slot (under a quarter turn), and then drives the screw.
+    for offset_deg in (30.0, 60.0):
+        env = make_insertion_task("screw")
+        env.reset()
+        # the bit starts 90 - offset_deg anticlockwise of a slot (the cross repeats every 90 deg), so turning
+        # clockwise lines it up after 90 - offset_deg
+        yaw0 = env.slot_yaw() - np.deg2rad(offset_deg)
+        top = env.entry_height()
+        push = np.array([0.0, 0.0, 12.0])
+        for k in range(150):
+            z = top + 0.01 - min(0.0105, 0.0002 * k)
+            env.step(env.object_to_bottleneck(np.array([0.0, 0.0, z]), yaw0 + np.pi / 2), push)
+        assert env.tcp_in_object()[2, 3] > top - 0.0003  # resting on the head, not in the recess
+        z0 = env.tcp_in_object()[2, 3]
+        dropped_at = None
+        for k in range(300):
+            turn = min(np.pi / 2, 0.005 * k)
+            env.step(env.object_to_bottleneck(np.array([0.0, 0.0, z0]), yaw0 + np.pi / 2 - turn), push)
+            if dropped_at is None and env.tcp_in_object()[2, 3] < top - 0.0008:
+                dropped_at = np.rad2deg(turn)
+        assert dropped_at is not None and dropped_at < 90.0 - offset_deg + 15.0
+        assert env.screw_advance() > 0.0003

@@ -20,11 +20,15 @@ from netlfd.models import GMR, HSMM, save, select_n_states
 
 @dataclass(frozen=True)
 class LasaConfig:
-    """Parameters of the LASA job (positions in mm, as the data set stores them)."""
+    """Parameters of the LASA job (positions in mm, as the data set stores them).
+
+    The BIC candidates reach past the minimum (28 states on ``CShape``; [4..14] picked its largest
+    candidate, so the range decided, not the data).
+    """
 
     shape: str = "CShape"
     n_samples: int = 200
-    candidates: tuple[int, ...] = (4, 6, 8, 10, 12, 14)
+    candidates: tuple[int, ...] = tuple(range(4, 41, 4))
     n_degraded: int = 3
     degraded_drift_mm: float = 6.0
     degraded_jitter_mm: float = 1.0

@@ -194,6 +194,7 @@ def test_protocol_carries_the_belief_in_trial_order():
     assert [r.meta["experiment"] for r in recs] == ["constant"] * 3 + ["time_varying"] * 2
     expected = [t["label"] for t in trial_sequence(1, delays=(0.0, 0.3, 0.5), n_time_varying=2)]
     assert [r.label for r in recs] == expected
+    assert all(r.meta["trial_sequence"] == expected for r in recs)
     assert recs[0].meta["belief_start"] == 0.0  # the warm-up at d = 0 leaves no belief
     for prev, nxt in zip(recs, recs[1:], strict=False):
         assert nxt.meta["belief_start"] == prev.meta["belief_end"]

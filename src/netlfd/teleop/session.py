@@ -420,7 +420,7 @@ def simulate_protocol(
     -------
     list of Recording
         The recorded trials in trial order; ``meta`` holds ``experiment``, ``order``, ``label``,
-        ``belief_start`` and ``belief_end``.
+        ``trial_sequence`` (every trial's label in order), ``belief_start`` and ``belief_end``.
     """
     unknown = set(experiments) - {"constant", "time_varying"}
     if unknown:
@@ -443,7 +443,12 @@ def simulate_protocol(
             **kwargs,
         )
         belief = rec.meta["belief_end"]
-        rec.meta.update(experiment=tr["experiment"], order=tr["order"], session_seed=int(seed))
+        rec.meta.update(
+            experiment=tr["experiment"],
+            order=tr["order"],
+            session_seed=int(seed),
+            trial_sequence=[t["label"] for t in trials],
+        )
         if tr["experiment"] in experiments:
             out.append(rec)
     return out

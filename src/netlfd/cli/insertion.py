@@ -44,10 +44,6 @@ def insertion(
         cfg.poses = min(poses, QUICK["poses"])
         cfg.time_limit_s = QUICK["time_limit_s"]
         cfg.hmm_iter = QUICK["hmm_iter"]
-    try:
-        report = run_insertion_study(cfg, out, workers=workers, scheduler=scheduler)
-    except ValueError as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from err
+    report = run_insertion_study(cfg, out, workers=workers, scheduler=scheduler)
     typer.echo(report.read_text())
     typer.echo(f"results written to {Path(out).resolve()}")

@@ -38,10 +38,6 @@ def letter(
         cfg.participants = min(participants, QUICK["participants"])
     if methods:
         cfg.methods = [m.strip() for m in methods.split(",") if m.strip()]
-    try:
-        report = run_letter_study(cfg, out, workers=workers, scheduler=scheduler)
-    except ValueError as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(code=2) from err
+    report = run_letter_study(cfg, out, workers=workers, scheduler=scheduler)
     typer.echo(report.read_text())
     typer.echo(f"results written to {Path(out).resolve()}")

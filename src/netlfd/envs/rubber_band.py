@@ -389,6 +389,36 @@ class RubberBandTask:
         points, _ = self.via_points()
         return minimum_jerk_path(points, self.speed if speed is None else speed, dt)
 
+    def teleop_task(self, n: int = 1001):
+        """The testbed as the teleoperation loop and its operator see it (NetLfD Sec. V-B, spec Sec. 6.7).
+
+        The operator follows :meth:`via_points` in position, one minimum-jerk movement per segment (it comes
+        to rest at each via-point, as :meth:`scripted_trajectory`; the path is tabulated at ``n`` points
+        uniform in that movement's time), at the pace at which it writes the letter (its planned duration
+        scales with the path's length); the kernel computes the band and pillar forces from
+        :meth:`environment_array`; a demonstration succeeds when the band ends on the target pillar.
+        """
+        from netlfd.envs.writing import WritingTask
+        from netlfd.teleop.task import TeleopTask
+
+        points, _ = self.via_points()
+        length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+        timed = self.scripted_trajectory()
+        u = np.linspace(0.0, len(timed) - 1.0, int(n))
+        outline = np.column_stack([np.interp(u, np.arange(len(timed)), timed[:, j]) for j in range(3)])
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(outline, axis=0), axis=1) > 0])
+        outline = outline[keep]
+        return TeleopTask(
+            outline=outline,
+            force=np.zeros(len(outline)),
+            environment=self.environment_array(),
+            start=self.start_position(),
+            kind="rubber_band",
+            params=self.to_dict(),
+            success=lambda rec: bool(int(round(float(rec["env_mode"][-1]))) == ON_TARGET),
+            duration_scale=float(length / WritingTask().arc_length),
+        )
+
     # --- the rules ------------------------------------------------------------------------------------------
     def replay(self, x_tip: np.ndarray, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
         """Replay a tip trajectory through the band's physics and rules.

@@ -92,6 +92,7 @@ PARAMS = (
     # per demonstration (TrialState)
     "k_loop_hat",  # loop stiffness learned at the warm-up times this demonstration's error, N/m
     "belief0",  # delay belief at the start, s
+    "path_mode",  # 1: follow a 3-D via-point path without a contact force goal (rubber band), 0: surface
 )
 P = {name: i for i, name in enumerate(PARAMS)}
 N_PARAMS = len(PARAMS)
@@ -101,12 +102,14 @@ _VISD, _HOLD, _DBPOS = range(22, 25)
 _TAUV, _TAUH, _TAUP, _TN, _TPLAN, _ETH, _ESTOP, _TSUB, _TR, _KAPPA, _STALL = range(25, 36)
 _TADAPT, _RHO, _LAGSD, _D0, _DG, _KH, _BH, _CCG, _OSCF, _OSCX, _WH, _WEBER = range(36, 48)
 _REM, _SSDN, _SIND, _MH, _VAPP, _FCON, _TLIFT, _XOVER, _ILIM, _KLOOP, _BEL0 = range(48, 59)
-assert N_PARAMS == 59
+_PATHM = 59
+assert N_PARAMS == 60
 
 # environment (layout netlfd.teleop.task.ENV_PARAMS)
 _EKIND, _EZS, _EKENV, _EBENV, _EMU, _EVS, _EFSAT, _EFDEP = range(8)
-# path table columns: the outline on the screen, its normal, the remembered plan and force profile
-PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered")
+# path table columns: the outline on the screen, its normal, the remembered plan and force profile, and the
+# heights of a 3-D path (zero on a surface)
+PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered", "z", "plan_z")
 
 # --- per-tick log -------------------------------------------------------------------------------------------
 # (name, width, unit, description)
@@ -162,6 +165,8 @@ SIGNALS: tuple[tuple[str, int, str, str], ...] = (
     ("k_z", 1, "m/(N s)", "force-loop proportional gain from the believed round trip"),
     ("phase", 1, "1", "operator phase: 0 approach, 1 writing, 2 lift-off"),
     ("f_perceived", 1, "N", "operator's fused normal-force estimate"),
+    ("env_mode", 1, "1", "world state code (rubber band: 0 on start, 1 on tip, 2 on target, 3 dropped)"),
+    ("env_tension", 1, "N", "band tension (rubber band; 0 on a surface)"),
 )
 OFFSET: dict[str, int] = {}
 _o = 0
@@ -222,6 +227,8 @@ C_XEQ = OFFSET["x_eq"]
 C_KZ = OFFSET["k_z"]
 C_PHASE = OFFSET["phase"]
 C_FHAT = OFFSET["f_perceived"]
+C_ENVM = OFFSET["env_mode"]
+C_ENVT = OFFSET["env_tension"]
 
 
 # --- small kernels ------------------------------------------------------------------------------------------
@@ -377,6 +384,46 @@ def _nearest(path, px, py, i0, window):
 
 
 @njit(cache=True)
+def _nearest3(path, px, py, pz, i0, window):
+    """Nearest point of a 3-D path (columns 0, 1, 7) to ``(px, py, pz)``: ``(index, progress, ex, ey, ez)``
+    with ``e`` the vector from that point to the given one."""
+    n = path.shape[0]
+    lo, hi = 0, n
+    if i0 >= 0:
+        lo = max(0, i0 - window)
+        hi = min(n, i0 + window + 1)
+    best = -1
+    bd = 1e300
+    for i in range(lo, hi):
+        d = (path[i, 0] - px) ** 2 + (path[i, 1] - py) ** 2 + (path[i, 7] - pz) ** 2
+        if d < bd:
+            bd = d
+            best = i
+    u_best = float(best)
+    bd = 1e300
+    for j in (best - 1, best):
+        if j < 0 or j >= n - 1:
+            continue
+        ax, ay, az = path[j, 0], path[j, 1], path[j, 7]
+        bx, by, bz = path[j + 1, 0] - ax, path[j + 1, 1] - ay, path[j + 1, 7] - az
+        bb = bx * bx + by * by + bz * bz
+        a = ((px - ax) * bx + (py - ay) * by + (pz - az) * bz) / bb if bb > 0.0 else 0.0
+        a = min(max(a, 0.0), 1.0)
+        d = (ax + a * bx - px) ** 2 + (ay + a * by - py) ** 2 + (az + a * bz - pz) ** 2
+        if d < bd:
+            bd = d
+            u_best = j + a
+    s = u_best / (n - 1)
+    return (
+        best,
+        s,
+        px - _path_at(path, s, 0),
+        py - _path_at(path, s, 1),
+        pz - _path_at(path, s, 7),
+    )
+
+
+@njit(cache=True)
 def _minjerk(tau):
     if tau <= 0.0:
         return 0.0
@@ -405,10 +452,333 @@ def _integrate(x, v, f, mass, b, fc, vc, h, nsub):
             x[i] += v[i] * h
 
 
+# --- rubber-band world (environment kind 1) ----------------------------------------------------------------
+# The physics and rules of netlfd.envs.rubber_band, which documents the model; they live here because the
+# loop computes the environment force each tick and numba's cache sees edits only within one module.
+#: Code of the rubber-band world in ``params[0]`` (the letter's penalty plane is 0).
+KIND_RUBBER_BAND = 1.0
+
+#: Layout of the parameter vector (m, N/m, N s/m, rad; hold direction a unit vector).
+BAND_PARAMS = (
+    "kind",
+    "z_base",
+    "anchor_x",
+    "anchor_y",
+    "anchor_r",
+    "anchor_h",
+    "start_x",
+    "start_y",
+    "start_r",
+    "start_h",
+    "target_x",
+    "target_y",
+    "target_r",
+    "target_h",
+    "band_height",
+    "rest_length",
+    "stiffness",
+    "max_stretch",
+    "hook_radius",
+    "capture_tolerance",
+    "capture_angle",
+    "hold_angle",
+    "hold_x",
+    "hold_y",
+    "hold_z",
+    "anchor_friction",
+    "k_contact",
+    "b_contact",
+)
+N_BAND_PARAMS = len(BAND_PARAMS)
+(_KIND, _ZB, _AX, _AY, _AR, _AH) = range(6)
+_PILLAR0 = 6  # start pillar x, y, r, h at 6..9, target at 10..13
+(_HB, _L0, _KB, _LAM, _RH, _CTOL, _CANG, _HANG, _HX, _HY, _HZ, _MU, _KC, _BC) = range(14, 28)
+assert N_BAND_PARAMS == 28
+
+#: Layout of the state vector: mode code, enclosed pillar (-1 none, 0 start, 1 target), the band's height
+#: on the pillar holding it (m), the tip height of the previous tick (m), failure reason code, band length
+#: L (m) and tension T (N) (the last two are outputs).
+BAND_STATE = ("mode", "enclosed", "band_z", "z_prev", "reason", "length", "tension")
+N_BAND_STATE = len(BAND_STATE)
+MODE, ENCLOSED, BAND_Z, Z_PREV, REASON, LENGTH, TENSION = range(7)
+
+ON_START, ON_TIP, ON_TARGET, DROPPED = 0, 1, 2, 3
+MODES = ("on_start", "on_tip", "on_target", "dropped")
+REASON_NONE, REASON_OVERSTRETCH, REASON_SLACK, REASON_HOOK, REASON_ANCHOR = 0, 1, 2, 3, 4
+REASONS = (
+    "",
+    "over-stretched: the band snapped off",
+    "slack: the band fell out of the hook",
+    "pulled outside the hook: the band slid off the tip",
+    "lost the anchor: the band climbed over the anchor pillar",
+)
+
+
+@njit(cache=True)
+def belt_length(d: float, r1: float, r2: float) -> float:
+    """Length (m) of a taut loop around two circles of radii ``r1``, ``r2`` (m), centres ``d`` apart."""
+    dr = r1 - r2
+    if d <= abs(dr) + 1e-12:  # one circle inside the other: the loop hugs the larger one
+        d = abs(dr) + 1e-12
+    return 2.0 * math.sqrt(d * d - dr * dr) + math.pi * (r1 + r2) + 2.0 * dr * math.asin(dr / d)
+
+
+@njit(cache=True)
+def _contact(cx, cy, z0, r, h, rh, kc, bc, x, v, f):
+    """Add the penalty force of a solid cylinder (axis (cx, cy), base z0, radius r, height h) on the hook."""
+    dx = x[0] - cx
+    dy = x[1] - cy
+    rho = math.sqrt(dx * dx + dy * dy)
+    top = z0 + h
+    if rho > r:
+        qx = cx + dx * r / rho
+        qy = cy + dy * r / rho
+    else:
+        qx = x[0]
+        qy = x[1]
+    qz = min(max(x[2], z0), top)
+    ex = x[0] - qx
+    ey = x[1] - qy
+    ez = x[2] - qz
+    dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if dist > 0.0:
+        if dist >= rh:
+            return
+        delta = rh - dist
+        nx, ny, nz = ex / dist, ey / dist, ez / dist
+    else:
+        # the hook centre is inside the pillar: push it out through the nearer face
+        side = r - rho
+        up = top - x[2]
+        if up <= side or rho == 0.0:
+            nx, ny, nz = 0.0, 0.0, 1.0
+            delta = rh + up
+        else:
+            nx, ny, nz = dx / rho, dy / rho, 0.0
+            delta = rh + side
+    fn = kc * delta - bc * (v[0] * nx + v[1] * ny + v[2] * nz)
+    if fn > 0.0:
+        f[0] += fn * nx
+        f[1] += fn * ny
+        f[2] += fn * nz
+
+
+@njit(cache=True)
+def band_update(params, state, x_tip, v_tip, dt, force):
+    """Advance the band by one tick in place and write the force on the tip.
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+        World parameters, layout :data:`BAND_PARAMS`.
+    state : ndarray, shape (len(BAND_STATE),)
+        Band state, layout :data:`BAND_STATE`; updated in place.
+    x_tip, v_tip : ndarray, shape (3,)
+        Hook-centre position (m) and velocity (m/s) in the device frame.
+    dt : float
+        Tick length, s (the quasi-static band does not need it; kept for the loop's calling convention).
+    force : ndarray, shape (3,)
+        Output: band tension (when on the tip) plus pillar and base contact, N.
+    """
+    z0 = params[_ZB]
+    rh = params[_RH]
+    kc = params[_KC]
+    bc = params[_BC]
+    ax = params[_AX]
+    ay = params[_AY]
+    ra = params[_AR]
+    za = z0 + params[_HB]
+    l0 = params[_L0]
+    kb = params[_KB]
+    force[0] = 0.0
+    force[1] = 0.0
+    force[2] = 0.0
+    # contact: anchor, start and target pillars, base plane
+    _contact(ax, ay, z0, ra, params[_AH], rh, kc, bc, x_tip, v_tip, force)
+    for p in range(2):
+        o = _PILLAR0 + 4 * p
+        _contact(params[o], params[o + 1], z0, params[o + 2], params[o + 3], rh, kc, bc, x_tip, v_tip, force)
+    pen = z0 + rh - x_tip[2]
+    if pen > 0.0:
+        fn = kc * pen - bc * v_tip[2]
+        if fn > 0.0:
+            force[2] += fn
+
+    mode = int(state[MODE])
+    if mode == ON_START or mode == ON_TARGET:
+        p = 0 if mode == ON_START else 1
+        o = _PILLAR0 + 4 * p
+        cx, cy, rp = params[o], params[o + 1], params[o + 2]
+        ux = cx - ax
+        uy = cy - ay
+        dap = math.sqrt(ux * ux + uy * uy)
+        rx = x_tip[0] - cx
+        ry = x_tip[1] - cy
+        rho = math.sqrt(rx * rx + ry * ry)
+        zb = state[BAND_Z]
+        hooked = (
+            rho > 0.0
+            and rho <= rp + rh + params[_CTOL]
+            and (rx * ux + ry * uy) >= math.cos(params[_CANG]) * rho * dap
+            and state[Z_PREV] < zb <= x_tip[2]
+        )
+        if hooked:
+            mode = ON_TIP
+            state[ENCLOSED] = p
+        else:
+            lp = belt_length(dap, ra, rp)
+            state[LENGTH] = lp
+            state[TENSION] = kb * max(0.0, lp - l0)
+
+    if mode == ON_TIP:
+        wx = ax - x_tip[0]
+        wy = ay - x_tip[1]
+        wz = za - x_tip[2]
+        dxy = math.sqrt(wx * wx + wy * wy)
+        d = math.sqrt(dxy * dxy + wz * wz)
+        length = belt_length(d, ra, rh)
+        e = int(state[ENCLOSED])
+        if e >= 0 and x_tip[2] > z0 + params[_PILLAR0 + 4 * e + 3]:
+            e = -1  # rule 1: lifted over the top
+        if e < 0 and dxy > 0.0:
+            for p in range(2):
+                o = _PILLAR0 + 4 * p
+                if x_tip[2] < z0 + params[o + 3]:
+                    sx = params[o] - ax
+                    sy = params[o + 1] - ay
+                    along = -(sx * wx + sy * wy) / dxy
+                    lateral = abs(sx * wy - sy * wx) / dxy
+                    if 0.0 < along < dxy and lateral < params[o + 2] + rh:
+                        e = p  # rule 2: the strands wrap the pillar
+                        break
+        state[ENCLOSED] = e
+        transferred = False
+        if e >= 0:
+            o = _PILLAR0 + 4 * e
+            sx = params[o] - ax
+            sy = params[o + 1] - ay
+            lp = belt_length(math.sqrt(sx * sx + sy * sy), ra, params[o + 2])
+            if length <= lp:  # rule 3: the pillar holds the band, the hook comes free
+                transferred = True
+                mode = ON_START if e == 0 else ON_TARGET
+                state[BAND_Z] = min(max(x_tip[2], z0), z0 + params[o + 3])
+                state[ENCLOSED] = -1.0
+                state[LENGTH] = lp
+                state[TENSION] = kb * max(0.0, lp - l0)
+        if not transferred:
+            hx, hy, hz = params[_HX], params[_HY], params[_HZ]
+            cos_hold = (wx * hx + wy * hy + wz * hz) / d if d > 0.0 else 1.0
+            reason = REASON_NONE
+            if length > params[_LAM] * l0:
+                reason = REASON_OVERSTRETCH
+            elif length <= l0:
+                reason = REASON_SLACK
+            elif cos_hold < math.cos(params[_HANG]):
+                reason = REASON_HOOK
+            elif -wz > params[_MU] * dxy:
+                reason = REASON_ANCHOR
+            if reason != REASON_NONE:
+                mode = DROPPED
+                state[REASON] = reason
+                state[ENCLOSED] = -1.0
+                state[LENGTH] = 0.0
+                state[TENSION] = 0.0
+            else:
+                tension = kb * (length - l0)
+                dr = ra - rh
+                scale = 2.0 * tension * math.sqrt(max(d * d - dr * dr, 0.0)) / (d * d)
+                force[0] += scale * wx
+                force[1] += scale * wy
+                force[2] += scale * wz
+                state[LENGTH] = length
+                state[TENSION] = tension
+    state[MODE] = mode
+    state[Z_PREV] = x_tip[2]
+
+
+@njit(cache=True)
+def band_step(params, state, x_tip, v_tip, dt):
+    """One tick without side effects: ``(force (3,) N, new_state)`` (see :func:`band_update`)."""
+    new_state = state.copy()
+    force = np.zeros(3)
+    band_update(params, new_state, x_tip, v_tip, dt, force)
+    return force, new_state
+
+
+@njit(cache=True)
+def initial_state(params, x_tip):
+    """State at the start of a demonstration: the band on the start pillar at ``band_height``.
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+    x_tip : ndarray, shape (3,)
+        Tip position at the start, m (its height starts the hook's crossing test).
+
+    Returns
+    -------
+    state : ndarray, shape (len(BAND_STATE),)
+    """
+    state = np.zeros(N_BAND_STATE)
+    state[MODE] = ON_START
+    state[ENCLOSED] = -1.0
+    state[BAND_Z] = params[_ZB] + params[_HB]
+    state[Z_PREV] = x_tip[2]
+    sx = params[_PILLAR0] - params[_AX]
+    sy = params[_PILLAR0 + 1] - params[_AY]
+    state[LENGTH] = belt_length(math.sqrt(sx * sx + sy * sy), params[_AR], params[_PILLAR0 + 2])
+    state[TENSION] = params[_KB] * max(0.0, state[LENGTH] - params[_L0])
+    return state
+
+
+@njit(cache=True)
+def band_replay(params, state0, x_tip, dt, forces, states):
+    """Replay a tip trajectory through :func:`band_update` (velocity by backward difference).
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+    state0 : ndarray, shape (len(BAND_STATE),)
+        State before the first sample (not modified).
+    x_tip : ndarray, shape (T, 3)
+        Tip positions at a fixed rate, m.
+    dt : float
+        Sample period, s.
+    forces : ndarray, shape (T, 3)
+        Output: force on the tip at each sample, N.
+    states : ndarray, shape (T, len(BAND_STATE))
+        Output: state after each sample.
+    """
+    state = state0.copy()
+    v = np.zeros(3)
+    f = np.zeros(3)
+    for t in range(x_tip.shape[0]):
+        if t > 0:
+            for i in range(3):
+                v[i] = (x_tip[t, i] - x_tip[t - 1, i]) / dt
+        band_update(params, state, x_tip[t], v, dt, f)
+        for i in range(3):
+            forces[t, i] = f[i]
+        for i in range(N_BAND_STATE):
+            states[t, i] = state[i]
+
+
 # --- the loop -----------------------------------------------------------------------------------------------
 @njit(cache=True)
 def run_session(
-    par, path, env, delay_l2r, delay_r2l, arrival_l2r, arrival_r2l, noise, lag_draws, osc_sos, x0, log
+    par,
+    path,
+    env,
+    env_state,
+    delay_l2r,
+    delay_r2l,
+    arrival_l2r,
+    arrival_r2l,
+    noise,
+    lag_draws,
+    osc_sos,
+    x0,
+    log,
 ):
     """Simulate up to ``log.shape[0]`` ticks; returns the number of ticks used.
 
@@ -416,10 +786,13 @@ def run_session(
     ----------
     par : (N_PARAMS,) float64
         Parameters, layout :data:`PARAMS`.
-    path : (Np, 7) float64
+    path : (Np, 9) float64
         Outline and plan table at uniform progress ``s``, columns :data:`PATH_COLUMNS`.
-    env : (8,) float64
-        Environment, layout :data:`netlfd.teleop.task.ENV_PARAMS`.
+    env : (E,) float64
+        Environment: kind 0, the plane of :data:`netlfd.teleop.task.ENV_PARAMS`; kind 1, the rubber band
+        of :data:`BAND_PARAMS`.
+    env_state : (N_BAND_STATE,) float64
+        State of the rubber band (updated in place; unused on the plane).
     delay_l2r, delay_r2l : (T,) float64
         Delay (s) of a packet sent at each tick.
     arrival_l2r, arrival_r2l : (T,) int64
@@ -450,8 +823,12 @@ def run_session(
     per_axis = par[_PERAXIS] > 0.5
     nch = 3 if per_axis else 1
     visd, hold_end, db_pos = par[_VISD] > 0.5, par[_HOLD], par[_DBPOS] > 0.5
-    zs, kenv, benv, mu, vs = env[_EZS], env[_EKENV], env[_EBENV], env[_EMU], env[_EVS]
-    fsat, fdep = env[_EFSAT], env[_EFDEP]
+    band = int(env[_EKIND]) == 1
+    zs, kenv, benv, mu, vs, fsat, fdep = 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
+    if not band:
+        zs, kenv, benv, mu, vs = env[_EZS], env[_EKENV], env[_EBENV], env[_EMU], env[_EVS]
+        fsat, fdep = env[_EFSAT], env[_EFDEP]
+    path_mode = par[_PATHM] > 0.5
     tau_v, tau_h, t_n, t_plan = par[_TAUV], par[_TAUH], par[_TN], par[_TPLAN]
     e_th, e_stop, t_sub, t_r, kappa = par[_ETH], par[_ESTOP], par[_TSUB], par[_TR], par[_KAPPA]
     t_stall, tau_adapt, rho, lag_sd = par[_STALL], par[_TADAPT], par[_RHO], par[_LAGSD]
@@ -513,12 +890,18 @@ def run_session(
     i_near = -1
     cx = 0.0
     cy = 0.0
+    cz = 0.0
     sub_on = False
     sub_t0 = 0.0
     sub_dx = 0.0
     sub_dy = 0.0
+    sub_dz = 0.0
     sub_cx0 = 0.0
     sub_cy0 = 0.0
+    sub_cz0 = 0.0
+    ex = 0.0
+    ey = 0.0
+    ez = 0.0
     wait_until = 0.0
     stall_time = 0.0
     stall_override = False
@@ -587,17 +970,28 @@ def run_session(
         if kv >= 0:
             pen_x = log[kv, C_XF]
             pen_y = log[kv, C_XF + 1]
+            pen_z = log[kv, C_XF + 2]
             grey = log[kv, C_INT]
         else:
             pen_x = x0[0]
             pen_y = x0[1]
+            pen_z = x0[2]
             grey = 0.0
-        i_near, s_seen, e_perp = _nearest(path, pen_x, pen_y, i_near, 40)
         kh = k - n_h
-        f_hap = log[kh, C_FL + 2] if kh >= 0 else 0.0
-        f_hat = w_h * f_hap * (1.0 + weber * noise[0, k]) + (1.0 - w_h) * fsat * grey * (
-            1.0 + weber * noise[1, k]
-        )
+        if path_mode:
+            # a 3-D path: the seen error is the distance to the nearest path point, the felt force its pull
+            i_near, s_seen, ex, ey, ez = _nearest3(path, pen_x, pen_y, pen_z, i_near, 40)
+            e_perp = math.sqrt(ex * ex + ey * ey + ez * ez)
+            f_hap = 0.0
+            if kh >= 0:
+                f_hap = math.sqrt(log[kh, C_FL] ** 2 + log[kh, C_FL + 1] ** 2 + log[kh, C_FL + 2] ** 2)
+            f_hat = f_hap * (1.0 + weber * noise[0, k])
+        else:
+            i_near, s_seen, e_perp = _nearest(path, pen_x, pen_y, i_near, 40)
+            f_hap = log[kh, C_FL + 2] if kh >= 0 else 0.0
+            f_hat = w_h * f_hap * (1.0 + weber * noise[0, k]) + (1.0 - w_h) * fsat * grey * (
+                1.0 + weber * noise[1, k]
+            )
         ms_e += (e_perp * e_perp - ms_e) * dt
         e_seen = e_perp + rem * math.sqrt(ms_e) * noise[2, k]
         f_goal = _path_at(path, s, 6)
@@ -614,24 +1008,37 @@ def run_session(
             a = _minjerk((t - sub_t0) / t_sub)
             cx = sub_cx0 + a * sub_dx
             cy = sub_cy0 + a * sub_dy
+            cz = sub_cz0 + a * sub_dz
             if t - sub_t0 >= t_sub:
                 sub_on = False
                 wait_until = t + t_r + kappa * (2.0 * belief + tau_v)
         elif phase < 2 and t >= wait_until and abs(e_seen) > e_th:
             gain = 1.0 / (1.0 + belief / d_g)
-            nx = _path_at(path, s_seen, 2)
-            ny = _path_at(path, s_seen, 3)
+            if path_mode:
+                # along the seen error vector (its length with the remnant)
+                scale = 1.0 / e_perp if e_perp > 0.0 else 0.0
+                nx, ny, nz = ex * scale, ey * scale, ez * scale
+            else:
+                nx = _path_at(path, s_seen, 2)
+                ny = _path_at(path, s_seen, 3)
+                nz = 0.0
             sub_on = True
             sub_t0 = t
             sub_cx0 = cx
             sub_cy0 = cy
+            sub_cz0 = cz
             sub_dx = -gain * e_seen * nx
             sub_dy = -gain * e_seen * ny
+            sub_dz = -gain * e_seen * nz
             lag_obs = max(0.0, 0.5 * (d_f + t_vis) * (1.0 + lag_sd * lag_draws[i_lag % n_lag]))
             i_lag += 1
         # ---- operator: pace, force loop, phases ----
         stalled = False
         done = False
+        if phase == 0 and path_mode:
+            # no contact to find: the path starts at the start position
+            phase = 1
+            t_contact = t
         if phase == 0:
             z_int -= v_app * dt
             if f_hat > f_con:
@@ -651,17 +1058,21 @@ def run_session(
             if not stalled:
                 plan_clock += dt / (1.0 + belief / d_0)
             s = _minjerk(plan_clock / t_plan)
-            omega = xover / (tau_h + 2.0 * belief + t_n)
-            k_z = omega / k_loop
-            i_f = min(max(i_f + e_f * dt, -ilim), ilim)
-            z_pi -= (k_z * e_f + k_z * omega / 4.0 * i_f) * dt
-            z_int = z_ref + z_pi - f_goal / k_loop
+            if path_mode:
+                z_int = _path_at(path, s, 8) + cz
+            else:
+                omega = xover / (tau_h + 2.0 * belief + t_n)
+                k_z = omega / k_loop
+                i_f = min(max(i_f + e_f * dt, -ilim), ilim)
+                z_pi -= (k_z * e_f + k_z * omega / 4.0 * i_f) * dt
+                z_int = z_ref + z_pi - f_goal / k_loop
             if plan_clock >= t_plan:
                 s = 1.0
                 phase = 2
                 t_lift = t
         else:
-            z_int += (z_up - z_int) * dt / tau_lift
+            if not path_mode:
+                z_int += (z_up - z_int) * dt / tau_lift
             if t - t_lift >= hold_end:
                 done = True
         # ---- operator: co-contraction against perceived oscillation ----
@@ -782,20 +1193,25 @@ def run_session(
             else:
                 g_target = max(e3[c], e2h[c] + gamma * hc)
             g[c] += min(max(g_target - g[c], 0.0), avail)
-        # virtual environment (penalty plane + smoothed Coulomb friction)
+        # virtual environment: the rubber band, or the penalty plane with smoothed Coulomb friction
         fn = 0.0
-        delta = zs - xf[2]
-        if delta > 0.0:
-            fn = max(0.0, kenv * delta - benv * vf[2])
-        vt = math.sqrt(vf[0] * vf[0] + vf[1] * vf[1])
-        fenv[2] = fn
-        if vt > 0.0:
-            ft = mu * fn * math.tanh(vt / vs) / vt
-            fenv[0] = -ft * vf[0]
-            fenv[1] = -ft * vf[1]
+        if band:
+            for i in range(3):
+                fenv[i] = 0.0
+            band_update(env, env_state, xf, vf, dt, fenv)
         else:
-            fenv[0] = 0.0
-            fenv[1] = 0.0
+            delta = zs - xf[2]
+            if delta > 0.0:
+                fn = max(0.0, kenv * delta - benv * vf[2])
+            vt = math.sqrt(vf[0] * vf[0] + vf[1] * vf[1])
+            fenv[2] = fn
+            if vt > 0.0:
+                ft = mu * fn * math.tanh(vt / vs) / vt
+                fenv[0] = -ft * vf[0]
+                fenv[1] = -ft * vf[1]
+            else:
+                fenv[0] = 0.0
+                fenv[1] = 0.0
         for i in range(3):
             ftot[i] = fc[i] + fenv[i]
         ntot = math.sqrt(ftot[0] ** 2 + ftot[1] ** 2 + ftot[2] ** 2)
@@ -823,6 +1239,8 @@ def run_session(
         row[C_SAT] = scale
         row[C_FN] = fn
         row[C_INT] = min(fn / fsat, 1.0) if fn > fdep else 0.0
+        row[C_ENVM] = env_state[MODE] if band else 0.0
+        row[C_ENVT] = env_state[TENSION] if band else 0.0
         row[C_HL2R] = seq_l2r * dt if seq_l2r >= 0 else -1.0
         # follower send
         g_sum = g[0] + g[1] + g[2]

@@ -102,11 +102,20 @@ def _as_participant(participant, population_seed: int) -> tuple[Participant, int
 def _path_table(task: TeleopTask, trial: TrialState, n: int = 1001) -> np.ndarray:
     s = np.linspace(0.0, 1.0, task.outline.shape[0])
     u = np.linspace(0.0, 1.0, n)
-    outline = np.column_stack([np.interp(u, s, task.outline[:, 0]), np.interp(u, s, task.outline[:, 1])])
+    outline = np.column_stack([np.interp(u, s, task.outline[:, j]) for j in range(task.outline.shape[1])])
     normals = TeleopTask(outline, np.interp(u, s, task.force), task.environment, task.start).normals()
-    plan = outline + trial.plan_offset(u)
+    # the remembered plan deforms the path in the horizontal plane; its heights are remembered as shown
+    plan = outline[:, :2] + trial.plan_offset(u)
     force = np.interp(u, s, task.force) * (1.0 + trial.force_error(u))
-    return np.ascontiguousarray(np.column_stack([outline, normals, plan, np.maximum(force, 0.0)]))
+    z = outline[:, 2] if task.path_mode else np.zeros(n)
+    table = [outline[:, :2], normals, plan, np.maximum(force, 0.0)[:, None], z[:, None], z[:, None]]
+    return np.ascontiguousarray(np.column_stack(table))
+
+
+def _environment_state(task: TeleopTask) -> np.ndarray:
+    if int(task.environment[0]) == 1:
+        return _loop.initial_state(task.environment, task.start)
+    return np.zeros(_loop.N_BAND_STATE)
 
 
 def build_inputs(
@@ -150,21 +159,23 @@ def build_inputs(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"simulate: seed must be an integer >= 0, got {seed!r}")
     channel = _as_channel(delay)
-    if channel.max_delay >= participant.t_plan:
+    t_plan = participant.t_plan * task.duration_scale
+    if channel.max_delay >= t_plan:
         raise ValueError(
             f"simulate: the delay ({channel.max_delay} s) is longer than the demonstration "
-            f"(planned duration {participant.t_plan} s)"
+            f"(planned duration {t_plan} s)"
         )
     if max_duration is None:
-        max_duration = 5.0 * participant.t_plan + 10.0
-    if not max_duration > 2 * participant.t_plan:
+        max_duration = 5.0 * t_plan + 10.0
+    if not max_duration > 2 * t_plan:
         raise ValueError(f"simulate: max_duration ({max_duration} s) must exceed twice t_plan")
     if not (math.isfinite(hold_end) and hold_end >= 0):
         raise ValueError(f"simulate: hold_end must be finite and >= 0 s, got {hold_end}")
     n_max = int(round(max_duration / DT))
-    n = min(n_max, int(round((2.5 * participant.t_plan + 8.0) / DT))) if first_attempt else n_max
+    n = min(n_max, int(round((2.5 * t_plan + 8.0) / DT))) if first_attempt else n_max
     trial = draw_trial(participant, belief, np.random.default_rng([int(seed), _STATE]))
-    k_loop = loop_stiffness(participant, controller.kp, task.env("k_env"))
+    k_env = task.env("k_env") if not task.path_mode else math.inf
+    k_loop = loop_stiffness(participant, controller.kp, k_env)
     noise = operator_noise(n, participant, np.random.default_rng([int(seed), _NOISE]), DT)
     lag_draws = np.random.default_rng([int(seed), _LAG]).standard_normal(N_LAG_DRAWS)
     sched = channel.schedule(n, DT, np.random.default_rng([int(seed), _CHANNEL]))
@@ -199,6 +210,8 @@ def build_inputs(
         "db_position": float(deadband.l2r_signals == "position_velocity"),
         "k_loop_hat": k_loop * trial.calibration,
         "belief0": trial.belief,
+        "path_mode": float(task.path_mode),
+        "t_plan": t_plan,
     }
     pdict = participant.to_dict()
     for name in _loop.PARAMS:
@@ -210,6 +223,7 @@ def build_inputs(
         par,
         _path_table(task, trial),
         task.environment,
+        _environment_state(task),
         sched["delay_l2r"],
         sched["delay_r2l"],
         arr_l2r,

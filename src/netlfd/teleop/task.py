@@ -17,10 +17,12 @@ import numpy as np
 
 __all__ = ["TeleopTask", "ENV_PARAMS", "ENV_KINDS"]
 
-#: Environment kinds the kernel computes: 0 = a penalty plane ``z = z_s`` with smoothed Coulomb friction.
-ENV_KINDS = {"plane": 0}
-#: Layout of :attr:`TeleopTask.environment`.
+#: Environment kinds the kernel computes: 0 = a penalty plane ``z = z_s`` with smoothed Coulomb friction,
+#: 1 = the rubber-band testbed (layout :data:`netlfd.teleop._loop.BAND_PARAMS`).
+ENV_KINDS = {"plane": 0, "rubber_band": 1}
+#: Layout of :attr:`TeleopTask.environment` for the plane.
 ENV_PARAMS = ("kind", "z_s", "k_env", "b_env", "mu", "v_s", "f_sat", "f_deposit")
+_ENV_LENGTHS = {0: len(ENV_PARAMS), 1: 28}
 
 
 @dataclass(frozen=True)
@@ -29,14 +31,17 @@ class TeleopTask:
 
     Parameters
     ----------
-    outline : ndarray, shape (N, 2)
-        The outline shown to the operator (the path in the contact plane), m, at uniform progress s.
+    outline : ndarray, shape (N, 2) or (N, 3)
+        The outline shown to the operator, m, at uniform progress s: the path in the contact plane (the
+        operator regulates the contact force along it), or a 3-D via-point path it follows in position
+        (the rubber band).
     force : ndarray, shape (N,)
         Force goal along the outline, N (the operator remembers it imperfectly).
-    environment : ndarray, shape (len(ENV_PARAMS),)
-        Contact model, layout :data:`ENV_PARAMS`: kind, surface height z_s (m), stiffness k_env (N/m),
-        damping b_env (N s/m), friction mu, its smoothing speed v_s (m/s), the force f_sat (N) at which the
-        stroke's grey saturates, and the deposit force f_deposit (N).
+    environment : ndarray, shape (E,)
+        The world's physics. Kind 0, the plane (layout :data:`ENV_PARAMS`): kind, surface height z_s (m),
+        stiffness k_env (N/m), damping b_env (N s/m), friction mu, its smoothing speed v_s (m/s), the force
+        f_sat (N) at which the stroke's grey saturates, and the deposit force f_deposit (N). Kind 1, the
+        rubber band (layout :data:`netlfd.teleop._loop.BAND_PARAMS`).
     start : ndarray, shape (3,)
         Start position of both devices, m.
     kind : str
@@ -46,6 +51,8 @@ class TeleopTask:
     success : callable, optional
         ``success(recording) -> bool``: the world's success rule for a demonstration (default: the operator
         completed the path).
+    duration_scale : float
+        The operator's planned duration of this path in units of its planned letter duration ``t_plan``.
     """
 
     outline: np.ndarray
@@ -55,20 +62,26 @@ class TeleopTask:
     kind: str = "custom"
     params: dict[str, Any] = field(default_factory=dict)
     success: Callable[[Any], bool] | None = None
+    duration_scale: float = 1.0
 
     def __post_init__(self) -> None:
         outline = np.ascontiguousarray(self.outline, dtype=float)
         force = np.ascontiguousarray(self.force, dtype=float)
         env = np.ascontiguousarray(self.environment, dtype=float)
         start = np.ascontiguousarray(self.start, dtype=float)
-        if outline.ndim != 2 or outline.shape[1] != 2 or outline.shape[0] < 3:
-            raise ValueError(f"TeleopTask.outline must have shape (N >= 3, 2), got {outline.shape}")
+        if outline.ndim != 2 or outline.shape[1] not in (2, 3) or outline.shape[0] < 3:
+            raise ValueError(f"TeleopTask.outline must have shape (N >= 3, 2 or 3), got {outline.shape}")
         if force.shape != (outline.shape[0],):
             raise ValueError(f"TeleopTask.force must have shape ({outline.shape[0]},), got {force.shape}")
-        if env.shape != (len(ENV_PARAMS),):
-            raise ValueError(f"TeleopTask.environment must have shape ({len(ENV_PARAMS)},), got {env.shape}")
-        if int(env[0]) not in ENV_KINDS.values():
-            raise ValueError(f"TeleopTask.environment: unknown kind {env[0]} (known: {ENV_KINDS})")
+        if env.ndim != 1 or env.size == 0 or int(env[0]) not in ENV_KINDS.values():
+            raise ValueError(f"TeleopTask.environment: unknown kind {env[:1]} (known: {ENV_KINDS})")
+        expected = _ENV_LENGTHS[int(env[0])]
+        if env.shape != (expected,):
+            raise ValueError(
+                f"TeleopTask.environment of kind {int(env[0])} must have shape ({expected},), got {env.shape}"
+            )
+        if not (np.isfinite(self.duration_scale) and self.duration_scale > 0):
+            raise ValueError(f"TeleopTask.duration_scale must be > 0, got {self.duration_scale}")
         if start.shape != (3,):
             raise ValueError(f"TeleopTask.start must have shape (3,), got {start.shape}")
         for name, arr in (("outline", outline), ("force", force), ("environment", env), ("start", start)):
@@ -85,8 +98,15 @@ class TeleopTask:
         """One entry of :attr:`environment` by name."""
         return float(self.environment[ENV_PARAMS.index(name)])
 
+    @property
+    def path_mode(self) -> bool:
+        """Whether the operator follows a 3-D path in position (no contact force goal)."""
+        return self.outline.shape[1] == 3
+
     def normals(self) -> np.ndarray:
-        """Unit normals of the outline, shape (N, 2): the tangent turned by -90 deg (right of travel)."""
-        tangent = np.gradient(self.outline, axis=0)
-        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        """Unit normals of the outline in the plane, shape (N, 2): the tangent turned by -90 deg."""
+        tangent = np.gradient(self.outline[:, :2], axis=0)
+        norm = np.linalg.norm(tangent, axis=1, keepdims=True)
+        # a vertical stretch of a 3-D path has no in-plane direction (and the operator uses no normal there)
+        tangent = np.divide(tangent, norm, out=np.zeros_like(tangent), where=norm > 0)
         return np.column_stack([tangent[:, 1], -tangent[:, 0]])

@@ -1,0 +1,39 @@
+"""The rubber band inside the 1 kHz loop: the kernel's band is the world's band."""
+
+import numpy as np
+import pytest
+
+from netlfd.envs.rubber_band import RubberBandTask, training_configurations
+from netlfd.teleop import TeleopTask, simulate
+
+TASK = RubberBandTask().configured(training_configurations()[0])
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return simulate(TASK.teleop_task(), 1, 0.1, seed=2)
+
+
+def test_the_loop_band_is_the_world_band(demo):
+    forces, states = TASK.replay(demo["x_f"])
+    np.testing.assert_array_equal(demo["env_mode"], states[:, 0])
+    np.testing.assert_allclose(demo["env_tension"], states[:, 6], rtol=1e-12, atol=1e-12)
+    assert demo["env_tension"].max() > 0.2  # the stretched band pulls on the follower
+    assert demo.meta["task_kind"] == "rubber_band" and demo.meta["completed"]
+    # the follower's environment force is the band's (pillar contact damping uses the true velocity there)
+    assert np.linalg.norm(demo["f_env"], axis=1).max() > 0.2
+
+
+def test_the_operator_follows_the_3d_path(demo):
+    path = TASK.teleop_task().outline
+    dist = np.min(np.linalg.norm(demo["x_f"][:, None, :] - path[None, ::5, :], axis=2), axis=1)
+    assert np.median(dist) < 3e-3  # within millimetres of the via-point path, in 3-D
+    assert demo["f_n"].max() == 0.0 and demo["intensity"].max() == 0.0  # no pencil, no writing surface
+
+
+def test_environment_vectors_are_checked_by_kind():
+    t = TASK.teleop_task()
+    with pytest.raises(ValueError, match="kind 1"):
+        TeleopTask(t.outline, t.force, t.environment[:10], t.start)
+    with pytest.raises(ValueError, match="unknown kind"):
+        TeleopTask(t.outline, t.force, np.r_[7.0, t.environment[1:]], t.start)

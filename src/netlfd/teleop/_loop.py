@@ -344,49 +344,13 @@ def _path_at(path, s, col):
 
 
 @njit(cache=True)
-def _nearest(path, px, py, i0, window):
-    """Nearest outline point to ``(px, py)``: ``(index, progress, signed cross-track distance)``.
+def _nearest(path, px, py, pz, i0, window):
+    """Nearest point of the path (columns 0, 1, 7) to ``(px, py, pz)``: ``(index, progress, ex, ey, ez)``
+    with ``e`` the vector from that point to the given one.
 
     Searches vertices ``i0 +- window`` (all of them when ``i0 < 0``), then projects onto the two segments
-    beside the nearest vertex; the sign is that of the outline normal (columns 2-3).
+    beside the nearest vertex. On a surface (heights 0) call it with ``pz = 0``: the in-plane result.
     """
-    n = path.shape[0]
-    lo, hi = 0, n
-    if i0 >= 0:
-        lo = max(0, i0 - window)
-        hi = min(n, i0 + window + 1)
-    best = -1
-    bd = 1e300
-    for i in range(lo, hi):
-        d = (path[i, 0] - px) ** 2 + (path[i, 1] - py) ** 2
-        if d < bd:
-            bd = d
-            best = i
-    u_best = float(best)
-    bd = 1e300
-    for j in (best - 1, best):
-        if j < 0 or j >= n - 1:
-            continue
-        ax, ay = path[j, 0], path[j, 1]
-        bx, by = path[j + 1, 0] - ax, path[j + 1, 1] - ay
-        a = ((px - ax) * bx + (py - ay) * by) / (bx * bx + by * by)
-        a = min(max(a, 0.0), 1.0)
-        d = (ax + a * bx - px) ** 2 + (ay + a * by - py) ** 2
-        if d < bd:
-            bd = d
-            u_best = j + a
-    s = u_best / (n - 1)
-    qx = _path_at(path, s, 0)
-    qy = _path_at(path, s, 1)
-    nx = _path_at(path, s, 2)
-    ny = _path_at(path, s, 3)
-    return best, s, (px - qx) * nx + (py - qy) * ny
-
-
-@njit(cache=True)
-def _nearest3(path, px, py, pz, i0, window):
-    """Nearest point of a 3-D path (columns 0, 1, 7) to ``(px, py, pz)``: ``(index, progress, ex, ey, ez)``
-    with ``e`` the vector from that point to the given one."""
     n = path.shape[0]
     lo, hi = 0, n
     if i0 >= 0:
@@ -980,14 +944,17 @@ def run_session(
         kh = k - n_h
         if path_mode:
             # a 3-D path: the seen error is the distance to the nearest path point, the felt force its pull
-            i_near, s_seen, ex, ey, ez = _nearest3(path, pen_x, pen_y, pen_z, i_near, 40)
+            i_near, s_seen, ex, ey, ez = _nearest(path, pen_x, pen_y, pen_z, i_near, 40)
             e_perp = math.sqrt(ex * ex + ey * ey + ez * ez)
             f_hap = 0.0
             if kh >= 0:
                 f_hap = math.sqrt(log[kh, C_FL] ** 2 + log[kh, C_FL + 1] ** 2 + log[kh, C_FL + 2] ** 2)
             f_hat = f_hap * (1.0 + weber * noise[0, k])
         else:
-            i_near, s_seen, e_perp = _nearest(path, pen_x, pen_y, i_near, 40)
+            i_near, s_seen, ex, ey, _ez = _nearest(path, pen_x, pen_y, 0.0, i_near, 40)
+            e_perp = ex * _path_at(path, s_seen, 2) + ey * _path_at(
+                path, s_seen, 3
+            )  # signed along the normal
             f_hap = log[kh, C_FL + 2] if kh >= 0 else 0.0
             f_hat = w_h * f_hap * (1.0 + weber * noise[0, k]) + (1.0 - w_h) * fsat * grey * (
                 1.0 + weber * noise[1, k]

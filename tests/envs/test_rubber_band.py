@@ -242,23 +242,60 @@ def test_withdrawing_straight_up_from_behind_the_target_lifts_the_band_off_again
 # --- contact ---
 def test_pillar_and_base_contact_is_a_stiff_damped_penalty():
     params = TASK.environment_array()
+    kc, bc = TASK.k_contact, TASK.b_contact
     dropped = np.array([k.DROPPED, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # no band force
     c = np.asarray(TASK.target)
     side = TASK.pillar_radius + TASK.hook_radius - 0.001  # 1 mm into the pillar's side, +x of its axis
     x = np.array([c[0] + side, c[1], TASK.z_base + 0.01])
     f, _ = k.band_step(params, dropped, x, np.zeros(3), DT)
-    np.testing.assert_allclose(f, [400.0 * 0.001, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(f, [kc * 0.001, 0.0, 0.0], atol=1e-12)
     f, _ = k.band_step(params, dropped, x, np.array([-0.1, 0.0, 0.0]), DT)  # moving in at 0.1 m/s
-    np.testing.assert_allclose(f, [0.4 + 1.0 * 0.1, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(f, [kc * 0.001 + bc * 0.1, 0.0, 0.0], atol=1e-12)
     top = np.array([c[0], c[1], TASK.pillar_top + TASK.hook_radius - 0.0005])  # on the top face
     f, _ = k.band_step(params, dropped, top, np.zeros(3), DT)
-    np.testing.assert_allclose(f, [0.0, 0.0, 0.2], atol=1e-12)
+    np.testing.assert_allclose(f, [0.0, 0.0, kc * 0.0005], atol=1e-12)
     base = np.array([0.03, 0.03, TASK.z_base + TASK.hook_radius - 0.002])
     f, _ = k.band_step(params, dropped, base, np.zeros(3), DT)
-    np.testing.assert_allclose(f, [0.0, 0.0, 0.8], atol=1e-12)
+    np.testing.assert_allclose(f, [0.0, 0.0, kc * 0.002], atol=1e-12)
     free = np.array([0.03, 0.03, TASK.z_base + 0.01])
     f, _ = k.band_step(params, dropped, free, np.zeros(3), DT)
     np.testing.assert_array_equal(f, 0.0)
+
+
+def test_sliding_along_a_pillar_or_the_base_meets_coulomb_friction():
+    params = TASK.environment_array()
+    mu, vs, kc = TASK.mu_contact, TASK.v_slip, TASK.k_contact
+    dropped = np.array([k.DROPPED, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    c = np.asarray(TASK.target)
+    x = np.array([c[0] + TASK.pillar_radius + TASK.hook_radius - 0.001, c[1], TASK.z_base + 0.01])
+    for v in ([0.0, 0.0, 0.02], [0.0, -0.05, 0.0]):  # up the side, around it
+        v = np.array(v)
+        f, _ = k.band_step(params, dropped, x, v, DT)
+        fn = kc * 0.001
+        speed = np.linalg.norm(v)
+        expect = np.array([fn, 0.0, 0.0]) - mu * fn * np.tanh(speed / vs) * v / speed
+        np.testing.assert_allclose(f, expect, atol=1e-12)
+        assert np.linalg.norm(f - [fn, 0, 0]) <= mu * fn + 1e-15  # never more than mu times the normal force
+    base = np.array([0.03, 0.03, TASK.z_base + TASK.hook_radius - 0.002])
+    f, _ = k.band_step(params, dropped, base, np.array([1e-4, 0.0, 0.0]), DT)  # slower than v_slip: smoothed
+    np.testing.assert_allclose(f, [-mu * kc * 0.002 * np.tanh(0.1), 0.0, kc * 0.002], atol=1e-12)
+
+
+def test_the_band_sees_a_hook_pressed_into_a_pillar_at_the_pillar_surface():
+    """A penalty contact lets the hook sink in; the band's geometry must not see the sinking."""
+    params = TASK.environment_array()
+    c, a = np.asarray(TASK.start), np.asarray(TASK.anchor)
+    u = (c - a) / np.linalg.norm(c - a)
+    z = TASK.z_base + 0.008
+    on_tip = np.array([k.ON_TIP, 0.0, 0.0, z, 0.0, 0.0, 0.0])
+    surface = c + u * (TASK.pillar_radius + TASK.hook_radius)
+    f_surface, s_surface = k.band_step(params, on_tip, np.array([*surface, z]), np.zeros(3), DT)
+    sunk = c + u * (TASK.pillar_radius + TASK.hook_radius - 0.002)  # 2 mm into the pillar
+    f_sunk, s_sunk = k.band_step(params, on_tip, np.array([*sunk, z]), np.zeros(3), DT)
+    assert s_sunk[k.MODE] == k.ON_TIP  # sinking in does not shorten the band below the pillar's loop
+    assert s_sunk[k.LENGTH] == pytest.approx(s_surface[k.LENGTH], abs=1e-12)
+    # the contact pushes out by k_c * 2 mm more than at the surface, the band pull is the same
+    np.testing.assert_allclose(f_sunk - f_surface, [*(TASK.k_contact * 0.002 * u), 0.0], atol=1e-9)
 
 
 # --- kernel ---
@@ -285,8 +322,8 @@ def test_jitted_kernel_equals_its_python_source_tick_by_tick():
         assert k.belt_length(d, r1, r2) == k.belt_length.py_func(d, r1, r2)
         p, vv = rng.normal(0, 0.01, 3), rng.normal(0, 0.1, 3)
         a, b = np.zeros(3), np.zeros(3)
-        k._contact(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 400.0, 1.0, p, vv, a)
-        k._contact.py_func(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 400.0, 1.0, p, vv, b)
+        k._contact(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 1000.0, 1.0, 0.3, 1e-3, p, vv, a)
+        k._contact.py_func(0.0, 0.0, -0.01, 0.004, 0.015, 0.002, 1000.0, 1.0, 0.3, 1e-3, p, vv, b)
         np.testing.assert_array_equal(a, b)
     f1, s1 = k.band_step(params, st_jit, x[0], v, dt)
     f2, s2 = k.band_step.py_func(params, st_jit, x[0], v, dt)
@@ -371,7 +408,8 @@ def test_environment_array_follows_its_documented_layout():
     assert named["kind"] == k.KIND_RUBBER_BAND
     assert named["start_x"] == TASK.start[0] and named["target_y"] == TASK.target[1]
     assert named["capture_angle"] == pytest.approx(math.pi / 4)
-    assert named["k_contact"] == 400.0 and named["rest_length"] == TASK.rest_length
+    assert named["k_contact"] == TASK.k_contact and named["rest_length"] == TASK.rest_length
+    assert named["mu_contact"] == TASK.mu_contact and named["v_slip"] == TASK.v_slip
     assert len(TASK.initial_state()) == len(BAND_STATE)
 
 

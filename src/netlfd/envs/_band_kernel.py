@@ -20,7 +20,10 @@ Model (all **[P]**, the paper gives no numbers)
   hook centre to the anchor's band point and ``sin(beta) = (r_a - r_h) / d`` (both strands pull).
 * Contact: the hook is a sphere of radius ``hook_radius`` centred on ``x_tip``; the three pillars are solid
   cylinders on the base plane ``z = z_base``; penalty force ``max(0, k_c delta - b_c v.n) n`` on the
-  penetration ``delta`` along the outward normal ``n`` (the letter's surface model).
+  penetration ``delta`` along the outward normal ``n``, plus Coulomb friction ``mu_c f_n`` against the
+  tangential velocity, smoothed by ``tanh(|v_t| / v_slip)`` (the letter's surface model).
+* The band sees the hook where a rigid pillar would hold it: the hook centre projected radially out of any
+  pillar it penetrates (the penalty lets it sink in by ``F / k_c``; a real pillar does not).
 
 State machine (``state[MODE]``; rules in the order they are tested each tick)
 -----------------------------------------------------------------------------

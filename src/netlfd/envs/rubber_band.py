@@ -18,7 +18,8 @@ and height 15 mm; pillar holes 40-56 mm from the anchor. Band: the notes of the 
 would give 2 T = 3.6-8.4 N on the tip (beyond the Touch's 3.3 N) and over-stretch at 2.5 L0 = 100 mm before
 the far pillars are reached. The defaults here, ``L0 = 70 mm``, ``k = 10 N/m``, break at 2.5 L0 = 175 mm
 and keep the pull on the tip at 0.7-1.6 N over the configurations, so that every configuration starts
-stretched and stays renderable. Contact: 400 N/m (the CHAI3D Touch limit), 1 N s/m, as the letter's surface.
+stretched and stays renderable. Contact: the pillars are physical, so 1000 N/m (the Touch's structural
+stiffness), 1 N s/m, and friction 0.3.
 """
 
 from __future__ import annotations
@@ -151,7 +152,14 @@ class RubberBandTask:
         Friction coefficient of band on anchor: the band climbs off the anchor when its strand rises more
         steeply than this slope.
     k_contact, b_contact : float
-        Penalty stiffness (N/m) and damping (N s/m) of pillars and base.
+        Penalty stiffness (N/m) and damping (N s/m) of pillars and base. The pillars are solid parts of the
+        remote testbed, not rendered walls, so the contact's compliance is the follower's structural
+        stiffness (Touch: 1.0-2.3 N/mm per axis, the softest axis taken), not CHAI3D's 400 N/m rendering
+        limit.
+    mu_contact : float
+        Coulomb friction coefficient of the hook on pillars and base (printed plastic on plastic).
+    v_slip : float
+        Slip speed over which the friction is smoothed (``tanh(v / v_slip)``, the letter surface's law), m/s.
     hover_height : float
         Height of the path's start and end above the pillar tops, m.
     low_height : float
@@ -186,8 +194,10 @@ class RubberBandTask:
     hold_angle_deg: float = 45.0
     hold_direction: tuple[float, float, float] = (-1.0, 0.0, 0.0)
     anchor_friction: float = 0.6
-    k_contact: float = 400.0
+    k_contact: float = 1000.0
     b_contact: float = 1.0
+    mu_contact: float = 0.3
+    v_slip: float = 1e-3
     hover_height: float = 0.01
     low_height: float = 0.003
     lift_clearance: float = 0.002
@@ -214,10 +224,13 @@ class RubberBandTask:
             "hook_radius",
             "k_contact",
             "speed",
+            "v_slip",
         )
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"RubberBandTask.{name} must be > 0, got {getattr(self, name)}")
+        if not self.mu_contact >= 0:
+            raise ValueError(f"RubberBandTask.mu_contact must be >= 0, got {self.mu_contact}")
         if not self.max_stretch > 1:
             raise ValueError(f"RubberBandTask.max_stretch must be > 1, got {self.max_stretch}")
         if not self.hook_radius < self.low_height < self.band_height < self.pillar_height:
@@ -284,7 +297,7 @@ class RubberBandTask:
             kind code 1; z_base; anchor x, y, r, h; start x, y, r, h; target x, y, r, h (m); band height
             (m); rest length (m); stiffness (N/m); max stretch (1); hook radius, capture tolerance (m);
             capture angle, hold angle (rad); hold direction (unit, 3); anchor friction (1); contact
-            stiffness (N/m) and damping (N s/m).
+            stiffness (N/m), damping (N s/m), friction coefficient (1) and slip speed (m/s).
         """
         r, h = self.pillar_radius, self.pillar_height
         values = {
@@ -316,6 +329,8 @@ class RubberBandTask:
             "anchor_friction": self.anchor_friction,
             "k_contact": self.k_contact,
             "b_contact": self.b_contact,
+            "mu_contact": self.mu_contact,
+            "v_slip": self.v_slip,
         }
         return np.array([values[name] for name in BAND_PARAMS], dtype=np.float64)
 
@@ -404,6 +419,9 @@ class RubberBandTask:
         points, _ = self.via_points()
         length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
         timed = self.scripted_trajectory()
+        # the hand rests at each via-point, where the scripted movement's segments meet
+        ends = np.cumsum([len(seg) for seg in _segments(points, self.speed)])
+        gates = ends / (len(timed) - 1.0)
         u = np.linspace(0.0, len(timed) - 1.0, int(n))
         outline = np.column_stack([np.interp(u, np.arange(len(timed)), timed[:, j]) for j in range(3)])
         keep = np.concatenate([[True], np.linalg.norm(np.diff(outline, axis=0), axis=1) > 0])
@@ -417,6 +435,7 @@ class RubberBandTask:
             params=self.to_dict(),
             success=lambda rec: bool(int(round(float(rec["env_mode"][-1]))) == ON_TARGET),
             duration_scale=float(length / WritingTask().arc_length),
+            gates=np.minimum(gates, 1.0),
         )
 
     # --- the rules ------------------------------------------------------------------------------------------
@@ -515,14 +534,19 @@ def minimum_jerk_path(
         Positions at period ``dt``, starting at ``points[0]`` and ending at ``points[-1]``.
     """
     pts = np.asarray(points, dtype=float)
-    out = [pts[:1]]
+    return np.concatenate([pts[:1], *_segments(pts, speed, dt, min_duration)])
+
+
+def _segments(pts: np.ndarray, speed: float, dt: float = 1e-3, min_duration: float = 0.2) -> list[np.ndarray]:
+    """The samples of each minimum-jerk segment of :func:`minimum_jerk_path`, excluding its first point."""
+    out = []
     for p, q in zip(pts[:-1], pts[1:], strict=True):
         duration = max(float(np.linalg.norm(q - p)) / speed, min_duration)
         tau = np.arange(1, int(math.ceil(duration / dt)) + 1) * dt / duration
         tau = np.minimum(tau, 1.0)
         s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
         out.append(p + s[:, None] * (q - p))
-    return np.concatenate(out)
+    return out
 
 
 def loop_outline(c1: np.ndarray, r1: float, c2: np.ndarray, r2: float, n: int = 40) -> np.ndarray:

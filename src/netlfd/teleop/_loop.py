@@ -109,7 +109,9 @@ assert N_PARAMS == 60
 _EKIND, _EZS, _EKENV, _EBENV, _EMU, _EVS, _EFSAT, _EFDEP = range(8)
 # path table columns: the outline on the screen, its normal, the remembered plan and force profile, and the
 # heights of a 3-D path (zero on a surface)
-PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered", "z", "plan_z")
+PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered", "z", "plan_z", "next_gate")
+#: ``next_gate`` is the progress of the next via-point at which the operator waits until it sees the tip
+#: there (> 1: none ahead).
 
 # --- per-tick log -------------------------------------------------------------------------------------------
 # (name, width, unit, description)
@@ -452,12 +454,14 @@ BAND_PARAMS = (
     "anchor_friction",
     "k_contact",
     "b_contact",
+    "mu_contact",
+    "v_slip",
 )
 N_BAND_PARAMS = len(BAND_PARAMS)
 (_KIND, _ZB, _AX, _AY, _AR, _AH) = range(6)
 _PILLAR0 = 6  # start pillar x, y, r, h at 6..9, target at 10..13
-(_HB, _L0, _KB, _LAM, _RH, _CTOL, _CANG, _HANG, _HX, _HY, _HZ, _MU, _KC, _BC) = range(14, 28)
-assert N_BAND_PARAMS == 28
+(_HB, _L0, _KB, _LAM, _RH, _CTOL, _CANG, _HANG, _HX, _HY, _HZ, _MU, _KC, _BC, _MUC, _VSL) = range(14, 30)
+assert N_BAND_PARAMS == 30
 
 #: Layout of the state vector: mode code, enclosed pillar (-1 none, 0 start, 1 target), the band's height
 #: on the pillar holding it (m), the tip height of the previous tick (m), failure reason code, band length
@@ -488,28 +492,38 @@ def belt_length(d: float, r1: float, r2: float) -> float:
 
 
 @njit(cache=True)
-def _contact(cx, cy, z0, r, h, rh, kc, bc, x, v, f):
-    """Add the penalty force of a solid cylinder (axis (cx, cy), base z0, radius r, height h) on the hook."""
+def _contact(cx, cy, z0, r, h, rh, kc, bc, mu, vs, x, v, f):
+    """Add the penalty force of a solid cylinder (axis (cx, cy), base z0, radius r, height h) on the hook,
+    with Coulomb friction ``mu`` smoothed over the slip speed ``vs`` (the letter surface's friction law)."""
     dx = x[0] - cx
     dy = x[1] - cy
     rho = math.sqrt(dx * dx + dy * dy)
     top = z0 + h
+    # distance and outward normal from the nearest surface point, case by case (a normal taken from the
+    # difference of two nearly equal points would point anywhere when the hook touches the surface)
     if rho > r:
-        qx = cx + dx * r / rho
-        qy = cy + dy * r / rho
-    else:
-        qx = x[0]
-        qy = x[1]
-    qz = min(max(x[2], z0), top)
-    ex = x[0] - qx
-    ey = x[1] - qy
-    ez = x[2] - qz
-    dist = math.sqrt(ex * ex + ey * ey + ez * ez)
-    if dist > 0.0:
+        er = rho - r
+        ez = x[2] - min(max(x[2], z0), top)  # 0 beside the side, > 0 above the rim, < 0 below the base
+        dist = math.sqrt(er * er + ez * ez)
         if dist >= rh:
             return
         delta = rh - dist
-        nx, ny, nz = ex / dist, ey / dist, ez / dist
+        if dist > 0.0:
+            nx, ny, nz = dx / rho * er / dist, dy / rho * er / dist, ez / dist
+        else:
+            nx, ny, nz = dx / rho, dy / rho, 0.0
+    elif x[2] > top:
+        dist = x[2] - top
+        if dist >= rh:
+            return
+        delta = rh - dist
+        nx, ny, nz = 0.0, 0.0, 1.0
+    elif x[2] < z0:
+        dist = z0 - x[2]
+        if dist >= rh:
+            return
+        delta = rh - dist
+        nx, ny, nz = 0.0, 0.0, -1.0
     else:
         # the hook centre is inside the pillar: push it out through the nearer face
         side = r - rho
@@ -520,11 +534,48 @@ def _contact(cx, cy, z0, r, h, rh, kc, bc, x, v, f):
         else:
             nx, ny, nz = dx / rho, dy / rho, 0.0
             delta = rh + side
-    fn = kc * delta - bc * (v[0] * nx + v[1] * ny + v[2] * nz)
+    vn = v[0] * nx + v[1] * ny + v[2] * nz
+    fn = kc * delta - bc * vn
     if fn > 0.0:
         f[0] += fn * nx
         f[1] += fn * ny
         f[2] += fn * nz
+        _friction(fn, mu, vs, v[0] - vn * nx, v[1] - vn * ny, v[2] - vn * nz, f)
+
+
+@njit(cache=True)
+def _friction(fn, mu, vs, tx, ty, tz, f):
+    """Add smoothed Coulomb friction ``-mu fn tanh(|v_t| / vs) v_t / |v_t|`` for tangential velocity v_t."""
+    vt = math.sqrt(tx * tx + ty * ty + tz * tz)
+    if vt > 0.0 and mu > 0.0:
+        ft = mu * fn * math.tanh(vt / vs) / vt
+        f[0] -= ft * tx
+        f[1] -= ft * ty
+        f[2] -= ft * tz
+
+
+@njit(cache=True)
+def _outside_pillars(params, x_tip):
+    """Hook centre (x, y) pushed radially out of any pillar whose top is above it, to ``r_p + r_h``."""
+    px = x_tip[0]
+    py = x_tip[1]
+    rh = params[_RH]
+    z0 = params[_ZB]
+    for p in range(3):
+        if p == 2:
+            cx, cy, r, h = params[_AX], params[_AY], params[_AR], params[_AH]
+        else:
+            o = _PILLAR0 + 4 * p
+            cx, cy, r, h = params[o], params[o + 1], params[o + 2], params[o + 3]
+        if x_tip[2] >= z0 + h:
+            continue
+        dx = px - cx
+        dy = py - cy
+        rho = math.sqrt(dx * dx + dy * dy)
+        if 0.0 < rho < r + rh:
+            px = cx + dx * (r + rh) / rho
+            py = cy + dy * (r + rh) / rho
+    return px, py
 
 
 @njit(cache=True)
@@ -548,6 +599,8 @@ def band_update(params, state, x_tip, v_tip, dt, force):
     rh = params[_RH]
     kc = params[_KC]
     bc = params[_BC]
+    mu = params[_MUC]
+    vs = params[_VSL]
     ax = params[_AX]
     ay = params[_AY]
     ra = params[_AR]
@@ -558,15 +611,17 @@ def band_update(params, state, x_tip, v_tip, dt, force):
     force[1] = 0.0
     force[2] = 0.0
     # contact: anchor, start and target pillars, base plane
-    _contact(ax, ay, z0, ra, params[_AH], rh, kc, bc, x_tip, v_tip, force)
+    _contact(ax, ay, z0, ra, params[_AH], rh, kc, bc, mu, vs, x_tip, v_tip, force)
     for p in range(2):
         o = _PILLAR0 + 4 * p
-        _contact(params[o], params[o + 1], z0, params[o + 2], params[o + 3], rh, kc, bc, x_tip, v_tip, force)
+        cx, cy, r, h = params[o], params[o + 1], params[o + 2], params[o + 3]
+        _contact(cx, cy, z0, r, h, rh, kc, bc, mu, vs, x_tip, v_tip, force)
     pen = z0 + rh - x_tip[2]
     if pen > 0.0:
         fn = kc * pen - bc * v_tip[2]
         if fn > 0.0:
             force[2] += fn
+            _friction(fn, mu, vs, v_tip[0], v_tip[1], 0.0, force)
 
     mode = int(state[MODE])
     if mode == ON_START or mode == ON_TARGET:
@@ -595,8 +650,11 @@ def band_update(params, state, x_tip, v_tip, dt, force):
             state[TENSION] = kb * max(0.0, lp - l0)
 
     if mode == ON_TIP:
-        wx = ax - x_tip[0]
-        wy = ay - x_tip[1]
+        # the band sees the hook where a rigid pillar would hold it: the penalty contact lets the hook sink
+        # into a pillar by F / k_c (millimetres under the band's pull), a real pillar does not
+        hx_, hy_ = _outside_pillars(params, x_tip)
+        wx = ax - hx_
+        wy = ay - hy_
         wz = za - x_tip[2]
         dxy = math.sqrt(wx * wx + wy * wy)
         d = math.sqrt(dxy * dxy + wz * wz)
@@ -793,6 +851,7 @@ def run_session(
         zs, kenv, benv, mu, vs = env[_EZS], env[_EKENV], env[_EBENV], env[_EMU], env[_EVS]
         fsat, fdep = env[_EFSAT], env[_EFDEP]
     path_mode = par[_PATHM] > 0.5
+    path_window = max(1, path.shape[0] // 6)
     tau_v, tau_h, t_n, t_plan = par[_TAUV], par[_TAUH], par[_TN], par[_TPLAN]
     e_th, e_stop, t_sub, t_r, kappa = par[_ETH], par[_ESTOP], par[_TSUB], par[_TR], par[_KAPPA]
     t_stall, tau_adapt, rho, lag_sd = par[_STALL], par[_TADAPT], par[_RHO], par[_LAGSD]
@@ -869,6 +928,7 @@ def run_session(
     wait_until = 0.0
     stall_time = 0.0
     stall_override = False
+    gate_time = 0.0
     ms_e = 0.0
     ms_f = 0.0
     osc_ms_f = 0.0
@@ -943,8 +1003,12 @@ def run_session(
             grey = 0.0
         kh = k - n_h
         if path_mode:
-            # a 3-D path: the seen error is the distance to the nearest path point, the felt force its pull
-            i_near, s_seen, ex, ey, ez = _nearest(path, pen_x, pen_y, pen_z, i_near, 40)
+            # a 3-D path: the seen error is the distance to the nearest point of the stretch of path the
+            # operator is executing (the plan's index +- a window), the felt force its pull. A window that
+            # followed the previous nearest point would stick where the path's points bunch at a via-point
+            # (the path is tabulated uniformly in time and the hand rests there).
+            i_plan = int(min(max(s, 0.0), 1.0) * (path.shape[0] - 1))
+            _i, s_seen, ex, ey, ez = _nearest(path, pen_x, pen_y, pen_z, i_plan, path_window)
             e_perp = math.sqrt(ex * ex + ey * ey + ez * ez)
             f_hap = 0.0
             if kh >= 0:
@@ -1023,7 +1087,23 @@ def run_session(
                 stall_time = 0.0
                 stall_override = False
             if not stalled:
-                plan_clock += dt / (1.0 + belief / d_0)
+                clock_next = plan_clock + dt / (1.0 + belief / d_0)
+                if path_mode:
+                    # a via-point gate: the plan goes past it once the seen tip has reached it
+                    gate = path[int(min(s, 1.0) * (path.shape[0] - 1)), 9]
+                    if gate <= 1.0 and _minjerk(clock_next / t_plan) >= gate:
+                        gx = pen_x - _path_at(path, gate, 0)
+                        gy = pen_y - _path_at(path, gate, 1)
+                        gz = pen_z - _path_at(path, gate, 7)
+                        if gx * gx + gy * gy + gz * gz > e_stop * e_stop:
+                            gate_time += dt
+                            if gate_time < t_stall:
+                                stalled = True
+                                clock_next = plan_clock
+                    elif gate_time > 0.0 and _minjerk(clock_next / t_plan) < gate:
+                        gate_time = 0.0
+                if not stalled:
+                    plan_clock = clock_next
             s = _minjerk(plan_clock / t_plan)
             if path_mode:
                 z_int = _path_at(path, s, 8) + cz

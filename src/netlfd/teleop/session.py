@@ -108,7 +108,11 @@ def _path_table(task: TeleopTask, trial: TrialState, n: int = 1001) -> np.ndarra
     plan = outline[:, :2] + trial.plan_offset(u)
     force = np.interp(u, s, task.force) * (1.0 + trial.force_error(u))
     z = outline[:, 2] if task.path_mode else np.zeros(n)
+    # the next gate at or after each row (2: none ahead)
+    ahead = np.searchsorted(task.gates, u - 1e-12)
+    next_gate = np.append(task.gates, 2.0)[ahead]
     table = [outline[:, :2], normals, plan, np.maximum(force, 0.0)[:, None], z[:, None], z[:, None]]
+    table.append(next_gate[:, None])
     return np.ascontiguousarray(np.column_stack(table))
 
 

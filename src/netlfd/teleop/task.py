@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from netlfd.teleop._loop import N_BAND_PARAMS
+
 __all__ = ["TeleopTask", "ENV_PARAMS", "ENV_KINDS"]
 
 #: Environment kinds the kernel computes: 0 = a penalty plane ``z = z_s`` with smoothed Coulomb friction,
@@ -22,7 +24,7 @@ __all__ = ["TeleopTask", "ENV_PARAMS", "ENV_KINDS"]
 ENV_KINDS = {"plane": 0, "rubber_band": 1}
 #: Layout of :attr:`TeleopTask.environment` for the plane.
 ENV_PARAMS = ("kind", "z_s", "k_env", "b_env", "mu", "v_s", "f_sat", "f_deposit")
-_ENV_LENGTHS = {0: len(ENV_PARAMS), 1: 28}
+_ENV_LENGTHS = {0: len(ENV_PARAMS), 1: N_BAND_PARAMS}
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,10 @@ class TeleopTask:
         completed the path).
     duration_scale : float
         The operator's planned duration of this path in units of its planned letter duration ``t_plan``.
+    gates : array_like, shape (G,)
+        Progress values in (0, 1] of via-points at which the operator's plan waits until it sees the tip
+        there (within its stop error ``e_stop``; after its stall timeout it moves on regardless). Empty for
+        a letter, which the operator writes without stopping.
     """
 
     outline: np.ndarray
@@ -63,6 +69,7 @@ class TeleopTask:
     params: dict[str, Any] = field(default_factory=dict)
     success: Callable[[Any], bool] | None = None
     duration_scale: float = 1.0
+    gates: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         outline = np.ascontiguousarray(self.outline, dtype=float)
@@ -89,6 +96,10 @@ class TeleopTask:
                 raise ValueError(f"TeleopTask.{name} must be finite")
         if np.any(np.linalg.norm(np.diff(outline, axis=0), axis=1) <= 0):
             raise ValueError("TeleopTask.outline has repeated consecutive points (no direction)")
+        gates = np.sort(np.ascontiguousarray(self.gates, dtype=float).ravel())
+        if gates.size and not (np.all(np.isfinite(gates)) and gates[0] > 0 and gates[-1] <= 1):
+            raise ValueError(f"TeleopTask.gates must lie in (0, 1], got {gates}")
+        object.__setattr__(self, "gates", gates)
         object.__setattr__(self, "outline", outline)
         object.__setattr__(self, "force", force)
         object.__setattr__(self, "environment", env)

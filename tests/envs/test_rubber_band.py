@@ -488,3 +488,40 @@ def test_the_band_acting_back_on_a_pd_tracked_follower_still_lets_the_ideal_path
     carry = _modes(states) == k.ON_TIP
     lag = np.linalg.norm(xs[carry] - x_ref[carry], axis=1)
     assert 0.002 < np.median(lag) < 0.008
+
+
+# --- execution of a variable-impedance command ---
+def test_a_stiff_impedance_on_the_scripted_path_places_the_band_and_a_still_one_does_not():
+    y = TASK.scripted_trajectory()
+    K = np.eye(3) * 600.0
+    D = np.eye(3) * 2.0 * np.sqrt(600.0 * 0.045)
+    ex = TASK.execute(y, K, D)
+    assert ex.success and ex.reason.startswith("placed")
+    assert ex.x.shape == (len(y) + 1000, 3) and ex.states.shape[1] == len(BAND_STATE)
+    still = TASK.execute(np.repeat(y[:1], 3000, axis=0), K, D)
+    assert not still.success and still.reason.startswith("not picked")
+
+
+def test_execution_settles_where_the_spring_balances_the_band():
+    """Hooked and held still: K (y - x) + F_band = 0 at rest (device damping and friction vanish)."""
+    y = TASK.scripted_trajectory()
+    points, _ = TASK.via_points()
+    i = int(np.argmin(np.linalg.norm(y - points[3], axis=1)))  # lifted over the start pillar's top
+    hold = np.concatenate([y[: i + 1], np.repeat(y[i : i + 1], 3000, axis=0)])
+    K = np.eye(3) * 400.0
+    ex = TASK.execute(hold, K, np.eye(3) * 3.0, hold=0.0)
+    assert ex.states[-1, k.MODE] == k.ON_TIP
+    np.testing.assert_allclose(K @ (hold[-1] - ex.x[-1]) + ex.f_env[-1], 0.0, atol=0.06)  # Coulomb 0.05 N
+    assert np.linalg.norm(ex.f_env[-1]) > 0.5  # the band really pulls
+
+
+def test_execution_rejects_bad_commands():
+    y = TASK.scripted_trajectory()[:100]
+    with pytest.raises(ValueError, match="shape"):
+        TASK.execute(y[:, :2], np.eye(3), np.eye(3))
+    bad = y.copy()
+    bad[7, 1] = np.nan
+    with pytest.raises(ValueError, match="sample 7"):
+        TASK.execute(bad, np.eye(3), np.eye(3))
+    with pytest.raises(ValueError, match="stiffness"):
+        TASK.execute(y, np.ones((5, 3, 3)), np.eye(3))

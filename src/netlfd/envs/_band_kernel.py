@@ -90,6 +90,7 @@ from netlfd.teleop._loop import (  # noqa: F401
     band_step,
     band_update,
     belt_length,
+    impedance_rollout,
     initial_state,
 )
 
@@ -107,5 +108,6 @@ __all__ = [
     "band_update",
     "band_step",
     "band_replay",
+    "impedance_rollout",
     "initial_state",
 ]

@@ -31,9 +31,11 @@ import numpy as np
 
 from netlfd.envs import _band_kernel as _k
 from netlfd.envs._band_kernel import BAND_PARAMS, BAND_STATE, DROPPED, MODES, ON_START, ON_TARGET, ON_TIP
+from netlfd.teleop.config import DeviceParams
 
 __all__ = [
     "BAND_PARAMS",
+    "Execution",
     "BAND_STATE",
     "HOLES",
     "PHASES",
@@ -465,6 +467,74 @@ class RubberBandTask:
         _k.band_replay(params, _k.initial_state(params, x[0]), x, float(dt), forces, states)
         return forces, states
 
+    def execute(
+        self,
+        attractor: np.ndarray,
+        stiffness: np.ndarray,
+        damping: np.ndarray,
+        dt: float = 1e-3,
+        hold: float = 1.0,
+        device: DeviceParams | None = None,
+    ) -> Execution:
+        """Run a variable-impedance command (NetLfD Eq. 13) on the simulated follower in this world.
+
+        The follower is the Touch of the teleoperation loop (its mass, damping, friction and force limit),
+        now commanded locally: ``F_t = K_t (y_t - x_t) - D_t x'_t``; the band and the pillars act on it as
+        in a demonstration, and the world's rules judge the outcome.
+
+        Parameters
+        ----------
+        attractor : array_like, shape (T, 3)
+            Attractor trajectory y_t at period ``dt``, m; the tip starts at rest at ``attractor[0]`` with
+            the band on the start pillar.
+        stiffness, damping : array_like, shape (T, 3, 3) or (3, 3)
+            K_t (N/m) and D_t (N s/m), per sample or constant.
+        dt : float
+            Control period, s (the loop's 1 kHz by default).
+        hold : float
+            Time the last attractor sample is held after the trajectory, s (the tip settles there).
+        device : DeviceParams, optional
+            The follower model (the Touch of the teleoperation simulator by default).
+
+        Returns
+        -------
+        Execution
+        """
+        y = np.ascontiguousarray(attractor, dtype=np.float64)
+        if y.ndim != 2 or y.shape[1] != 3 or y.shape[0] < 1:
+            raise ValueError(f"RubberBandTask.execute: attractor must have shape (T, 3), got {y.shape}")
+        if not np.all(np.isfinite(y)):
+            bad = int(np.flatnonzero(~np.all(np.isfinite(y), axis=1))[0])
+            raise ValueError(f"RubberBandTask.execute: attractor sample {bad} is not finite")
+        if not (dt > 0 and np.isfinite(dt) and hold >= 0 and np.isfinite(hold)):
+            raise ValueError(f"RubberBandTask.execute: need dt > 0 and hold >= 0, got dt={dt}, hold={hold}")
+        n_hold = int(round(hold / dt))
+        T = y.shape[0]
+        gains = []
+        for name, g in (("stiffness", stiffness), ("damping", damping)):
+            g = np.asarray(g, dtype=np.float64)
+            if g.shape == (3, 3):
+                g = np.broadcast_to(g, (T, 3, 3))
+            if g.shape != (T, 3, 3) or not np.all(np.isfinite(g)):
+                raise ValueError(
+                    f"RubberBandTask.execute: {name} must be finite, shape (3, 3) or ({T}, 3, 3)"
+                )
+            gains.append(np.ascontiguousarray(np.concatenate([g, np.repeat(g[-1:], n_hold, axis=0)])))
+        y = np.ascontiguousarray(np.concatenate([y, np.repeat(y[-1:], n_hold, axis=0)]))
+        dev = DeviceParams() if device is None else device
+        dev_arr = np.array(
+            [dt, dev.mass, dev.damping, dev.coulomb, dev.coulomb_velocity, dev.f_max, dev.substeps],
+            dtype=float,
+        )
+        params = self.environment_array()
+        state = _k.initial_state(params, y[0])
+        n = y.shape[0]
+        x, v, f = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        states = np.zeros((n, len(BAND_STATE)))
+        _k.impedance_rollout(params, state, y, gains[0], gains[1], dev_arr, x, v, f, states)
+        ok, reason = outcome(states)
+        return Execution(x=x, v=v, f_env=f, states=states, success=ok, reason=reason)
+
     def success(self, states: np.ndarray) -> bool:
         """The world's success rule on replayed states (T, S): they end with the band on the target."""
         return outcome(states)[0]
@@ -489,6 +559,32 @@ class RubberBandTask:
             if name in d:
                 d[name] = tuple(d[name])
         return cls(**d)
+
+
+@dataclass(frozen=True)
+class Execution:
+    """A reproduction run in the testbed (:meth:`RubberBandTask.execute`).
+
+    Attributes
+    ----------
+    x, v : ndarray, shape (T, 3)
+        Tip position (m) and velocity (m/s) per tick.
+    f_env : ndarray, shape (T, 3)
+        Band and contact force on the tip, N.
+    states : ndarray, shape (T, len(BAND_STATE))
+        Band state after each tick.
+    success : bool
+        The world's verdict (:func:`outcome`).
+    reason : str
+        Why, in words.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    f_env: np.ndarray
+    states: np.ndarray
+    success: bool
+    reason: str
 
 
 def outcome(states: np.ndarray) -> tuple[bool, str]:

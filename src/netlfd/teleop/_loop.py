@@ -785,6 +785,57 @@ def band_replay(params, state0, x_tip, dt, forces, states):
             states[t, i] = state[i]
 
 
+@njit(cache=True)
+def impedance_rollout(params, state, attractor, stiffness, damping, device, x_out, v_out, f_out, states_out):
+    """The follower alone in the rubber-band world, driven by a variable impedance (NetLfD Eq. 13).
+
+    Each tick the command is ``u = K_t (y_t - x) - D_t v``, saturated to the device's force limit; the
+    world adds the band and contact force; the device integrates both with its damping and friction.
+
+    Parameters
+    ----------
+    params : ndarray, shape (len(BAND_PARAMS),)
+    state : ndarray, shape (len(BAND_STATE),)
+        Band state at the start; updated in place.
+    attractor : ndarray, shape (T, 3)
+        Attractor y_t per tick, m; the tip starts at rest at ``attractor[0]``.
+    stiffness, damping : ndarray, shape (T, 3, 3)
+        K_t (N/m) and D_t (N s/m) per tick.
+    device : ndarray, shape (7,)
+        dt (s), mass (kg), damping (N s/m), Coulomb friction (N) and its smoothing speed (m/s), force limit
+        (N), substeps per tick.
+    x_out, v_out, f_out : ndarray, shape (T, 3)
+        Output: tip position (m) and velocity (m/s) at the start of each tick and the environment force
+        on the tip during it (N).
+    states_out : ndarray, shape (T, len(BAND_STATE))
+        Output: band state after each tick.
+    """
+    dt, mass, b, fcoul, vcoul, fmax = device[0], device[1], device[2], device[3], device[4], device[5]
+    nsub = int(device[6])
+    h = dt / nsub
+    x = attractor[0].copy()
+    v = np.zeros(3)
+    fenv = np.zeros(3)
+    u = np.zeros(3)
+    ftot = np.zeros(3)
+    for t in range(attractor.shape[0]):
+        for i in range(3):
+            x_out[t, i] = x[i]
+            v_out[t, i] = v[i]
+        band_update(params, state, x, v, dt, fenv)
+        for i in range(3):
+            u[i] = 0.0
+            for j in range(3):
+                u[i] += stiffness[t, i, j] * (attractor[t, j] - x[j]) - damping[t, i, j] * v[j]
+        _sat(u, fmax)
+        for i in range(3):
+            ftot[i] = u[i] + fenv[i]
+            f_out[t, i] = fenv[i]
+        for i in range(state.shape[0]):
+            states_out[t, i] = state[i]
+        _integrate(x, v, ftot, mass, b, fcoul, vcoul, h, nsub)
+
+
 # --- the loop -----------------------------------------------------------------------------------------------
 @njit(cache=True)
 def run_session(

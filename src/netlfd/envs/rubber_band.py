@@ -428,6 +428,9 @@ class RubberBandTask:
         outline = np.column_stack([np.interp(u, np.arange(len(timed)), timed[:, j]) for j in range(3)])
         keep = np.concatenate([[True], np.linalg.norm(np.diff(outline, axis=0), axis=1) > 0])
         outline = outline[keep]
+        # what the operator expects to feel: the band's pull along the scripted movement (its warm-up)
+        pull = self.replay(timed)[0]
+        expected = np.column_stack([np.interp(u, np.arange(len(timed)), pull[:, j]) for j in range(3)])[keep]
         return TeleopTask(
             outline=outline,
             force=np.zeros(len(outline)),
@@ -438,6 +441,7 @@ class RubberBandTask:
             success=lambda rec: bool(int(round(float(rec["env_mode"][-1]))) == ON_TARGET),
             duration_scale=float(length / WritingTask().arc_length),
             gates=np.minimum(gates, 1.0),
+            expected_force=expected,
         )
 
     # --- the rules ------------------------------------------------------------------------------------------

@@ -109,9 +109,23 @@ assert N_PARAMS == 60
 _EKIND, _EZS, _EKENV, _EBENV, _EMU, _EVS, _EFSAT, _EFDEP = range(8)
 # path table columns: the outline on the screen, its normal, the remembered plan and force profile, and the
 # heights of a 3-D path (zero on a surface)
-PATH_COLUMNS = ("x", "y", "nx", "ny", "plan_x", "plan_y", "force_remembered", "z", "plan_z", "next_gate")
+PATH_COLUMNS = (
+    "x",
+    "y",
+    "nx",
+    "ny",
+    "plan_x",
+    "plan_y",
+    "force_remembered",
+    "z",
+    "plan_z",
+    "next_gate",
+    "expected_fx",
+    "expected_fy",
+    "expected_fz",
+)
 #: ``next_gate`` is the progress of the next via-point at which the operator waits until it sees the tip
-#: there (> 1: none ahead).
+#: there (> 1: none ahead); ``expected_f*`` the environment force it expects on a 3-D path (N).
 
 # --- per-tick log -------------------------------------------------------------------------------------------
 # (name, width, unit, description)
@@ -980,6 +994,7 @@ def run_session(
     stall_time = 0.0
     stall_override = False
     gate_time = 0.0
+    ff_on = False
     ms_e = 0.0
     ms_f = 0.0
     osc_ms_f = 0.0
@@ -1195,6 +1210,17 @@ def run_session(
         xint[0] = _path_at(path, s, 4) + cx
         xint[1] = _path_at(path, s, 5) + cy
         xint[2] = z_int
+        if path_mode:
+            # feed-forward against the environment force it expects, once it feels one where it expects it
+            fex = _path_at(path, s, 10)
+            fey = _path_at(path, s, 11)
+            fez = _path_at(path, s, 12)
+            if not ff_on and f_hat > f_con and math.sqrt(fex * fex + fey * fey + fez * fez) > f_con:
+                ff_on = True
+            if ff_on:
+                xint[0] -= fex / k_loop
+                xint[1] -= fey / k_loop
+                xint[2] -= fez / k_loop
         for i in range(3):
             v_cmd = (xint[i] - xeq[i]) / t_n
             xeq_dot = v_cmd * (1.0 + s_sdn * noise[4 + i, k])

@@ -113,6 +113,12 @@ def _path_table(task: TeleopTask, trial: TrialState, n: int = 1001) -> np.ndarra
     next_gate = np.append(task.gates, 2.0)[ahead]
     table = [outline[:, :2], normals, plan, np.maximum(force, 0.0)[:, None], z[:, None], z[:, None]]
     table.append(next_gate[:, None])
+    # the expected environment force, remembered with the same relative error as a force goal
+    if task.expected_force is None:
+        table.append(np.zeros((n, 3)))
+    else:
+        fe = np.column_stack([np.interp(u, s, task.expected_force[:, j]) for j in range(3)])
+        table.append(fe * (1.0 + trial.force_error(u))[:, None])
     return np.ascontiguousarray(np.column_stack(table))
 
 

@@ -55,6 +55,10 @@ class TeleopTask:
         completed the path).
     duration_scale : float
         The operator's planned duration of this path in units of its planned letter duration ``t_plan``.
+    expected_force : array_like, shape (N, 3), optional
+        On a 3-D path: the environment force the operator expects on the tip along the outline (N), known
+        from its warm-up with the task and remembered with its force-memory error. Once it feels a force
+        where it expects one, it pushes against it (feed-forward through its loop stiffness). None: none.
     gates : array_like, shape (G,)
         Progress values in (0, 1] of via-points at which the operator's plan waits until it sees the tip
         there (within its stop error ``e_stop``; after its stall timeout it moves on regardless). Empty for
@@ -69,6 +73,7 @@ class TeleopTask:
     params: dict[str, Any] = field(default_factory=dict)
     success: Callable[[Any], bool] | None = None
     duration_scale: float = 1.0
+    expected_force: np.ndarray | None = None
     gates: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
@@ -100,6 +105,14 @@ class TeleopTask:
         if gates.size and not (np.all(np.isfinite(gates)) and gates[0] > 0 and gates[-1] <= 1):
             raise ValueError(f"TeleopTask.gates must lie in (0, 1], got {gates}")
         object.__setattr__(self, "gates", gates)
+        if self.expected_force is not None:
+            fe = np.ascontiguousarray(self.expected_force, dtype=float)
+            if fe.shape != (outline.shape[0], 3) or not np.all(np.isfinite(fe)):
+                raise ValueError(
+                    f"TeleopTask.expected_force must be finite with shape ({outline.shape[0]}, 3), "
+                    f"got {fe.shape}"
+                )
+            object.__setattr__(self, "expected_force", fe)
         object.__setattr__(self, "outline", outline)
         object.__setattr__(self, "force", force)
         object.__setattr__(self, "environment", env)

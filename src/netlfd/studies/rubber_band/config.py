@@ -1,0 +1,137 @@
+"""Methods, the paper's numbers (for comparison only) and the rubber-band study configuration."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+#: Learning methods, in the order of Fig. 13: the delay-free reference, then the five learned from the
+#: demonstrations under the time-varying delay (unit weights, then the four weight metrics).
+METHODS = ("no_delay", "no_weight", "delay_w", "force_rmse_lf", "hssim", "one_minus_rate")
+METHOD_TITLES = {
+    "no_delay": "No delay",
+    "no_weight": "No-Weight",
+    "delay_w": "Delay_w",
+    "force_rmse_lf": "ForceRMSE_LF",
+    "hssim": "HSSIM",
+    "one_minus_rate": "1-RATE",
+}
+#: Methods learned from the delayed demonstrations (the groups of the paper's ANOVA, F(4, 85)).
+DELAYED_METHODS = ("no_weight", "delay_w", "force_rmse_lf", "hssim", "one_minus_rate")
+#: Methods with unit weights; the others take the 1 s block weights of their metric.
+UNWEIGHTED = ("no_delay", "no_weight")
+#: The demonstration conditions: which one each method learns from.
+CONDITIONS = ("no_delay", "time_varying")
+CONDITION_OF = {m: ("no_delay" if m == "no_delay" else "time_varying") for m in METHODS}
+
+# -- the paper's numbers, for comparison in the report only ----------------------------------------------
+#: Mean success rate over participants, % (Sec. V-B, Fig. 13); None where the paper gives no number.
+PAPER_SUCCESS = {
+    "no_delay": 75.0,
+    "no_weight": 45.6,
+    "delay_w": None,
+    "force_rmse_lf": None,
+    "hssim": None,
+    "one_minus_rate": 74.3,
+}
+#: One-way ANOVA over the five delayed methods: (df_between, df_within, F), p < 0.001.
+PAPER_ANOVA = (4, 85, 6.71)
+
+
+@dataclass
+class RubberBandStudyConfig:
+    """Everything that determines the study's results (stored in the results folder).
+
+    Every value is a **[P]** choice made before looking at outcomes; the paper gives none of them.
+
+    Attributes
+    ----------
+    participants : int
+        Number of participants (indices 0..participants-1 of the population ``seed``).
+    seed : int
+        Population, demonstration and reproduction-noise seed.
+    methods : list of str
+        Subset of :data:`METHODS`.
+    trials : int
+        Reproduction trials per novel configuration, each with its own seeded noise.
+    max_attempts : int
+        A failed demonstration is repeated at most this many times (the paper's protocol).
+    block_s : float
+        Block length of the time-varying weights, s (the paper's 1 s window).
+    rate_hz : float
+        Sample rate of the learning data and of the HSMM/LQT reproduction, Hz (the attractor is
+        interpolated to the follower's 1 kHz).
+    n_states : list of int
+        BIC candidates for the number of TP-HSMM states; the BIC is evaluated once per participant and
+        condition on the unweighted demonstrations and every method of that condition uses its choice, so
+        that the methods differ by their weights alone. One entry: no search.
+    n_iter : int
+        EM iterations cap.
+    reg_covar : float
+        Covariance floor of each frame block, m^2 (0.5 mm standard deviation: below the hook's play).
+    lqt_control_cost : float
+        LQT control weight ``R`` on the attractor's acceleration, in (m/s^2)^-2 relative to the state
+        precisions (larger: smoother, looser tracking).
+    stiffness_bounds : tuple of float
+        Eigenvalue bounds of the per-state stiffness, N/m. The upper bound is what the Touch renders
+        (about 1 kN/m); the lower bound is the follower's coupling stiffness during the demonstrations
+        (the PD's 250 N/m): in a state where the tip rests or moves freely the drive ``M x'' + K_V x' - f^e``
+        is near zero and carries no information about a stiffness, and the least-squares fit falls to any
+        lower bound, which leaves the hook too soft for the pick (measured on clean demonstrations: with a
+        50 or 150 N/m floor most clean reproductions fail to pick the band). The per-state estimate can
+        therefore only stiffen a state beyond the coupling the operator demonstrated with.
+    start_noise_m : float
+        Standard deviation of the reproduction's start position (its initial attractor point), per axis, m.
+    frame_noise_m : float
+        Standard deviation of the perceived pillar positions (the frames' origins, horizontally), m.
+    hold_s : float
+        Time the last attractor sample is held at the end of a reproduction, s.
+    example_participant : int
+        Participant shown in the Fig. 12-style figures.
+    """
+
+    participants: int = 18
+    seed: int = 0
+    methods: list[str] = field(default_factory=lambda: list(METHODS))
+    trials: int = 3
+    max_attempts: int = 5
+    block_s: float = 1.0
+    rate_hz: float = 20.0
+    n_states: list[int] = field(default_factory=lambda: [16, 20, 24])
+    n_iter: int = 50
+    reg_covar: float = 2.5e-7
+    lqt_control_cost: float = 1e-3
+    stiffness_bounds: tuple[float, float] = (250.0, 1000.0)
+    start_noise_m: float = 0.5e-3
+    frame_noise_m: float = 0.5e-3
+    hold_s: float = 1.0
+    example_participant: int = 0
+
+    def check(self) -> None:
+        """Refuse an unknown method, an empty study or a setting out of its range, naming it."""
+        for m in self.methods:
+            if m not in METHODS:
+                raise ValueError(f"unknown method {m!r}; choose from {METHODS}")
+        if not self.methods:
+            raise ValueError("the study needs at least one method")
+        if self.participants < 1:
+            raise ValueError(f"participants must be at least 1, got {self.participants}")
+        if self.trials < 1:
+            raise ValueError(f"trials must be at least 1, got {self.trials}")
+        if self.max_attempts < 1:
+            raise ValueError(f"max_attempts must be at least 1, got {self.max_attempts}")
+        if not self.n_states or min(self.n_states) < 2:
+            raise ValueError(f"n_states must list numbers of states >= 2, got {self.n_states}")
+        for name in ("block_s", "rate_hz", "reg_covar", "lqt_control_cost", "hold_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        for name in ("start_noise_m", "frame_noise_m"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        lo, hi = self.stiffness_bounds
+        if not 0 < lo <= hi:
+            raise ValueError(f"stiffness_bounds must satisfy 0 < low <= high, got {self.stiffness_bounds}")
+        if not 0 <= self.example_participant < self.participants:
+            raise ValueError(
+                f"example_participant {self.example_participant} is not one of the "
+                f"{self.participants} participants"
+            )

@@ -1,4 +1,5 @@
-"""Figure of the rubber-band testbed (like NetLfD Fig. 12a): pillars, the four task frames, the band.
+"""Figures of the rubber-band study: the testbed (like NetLfD Fig. 12a: pillars, the four task frames, the
+band), tip paths of demonstrations and reproductions (Fig. 12b/c) and success-rate box plots (Fig. 13).
 
 Top view in the device frame (cm). The band is drawn as the taut loop around the anchor and its holder at
 the start; with ``band_states`` also the tip path (coloured by the band's mode) and the loop at each change
@@ -18,7 +19,7 @@ import numpy as np  # noqa: E402
 from netlfd.envs._band_kernel import MODE, MODES, ON_START, ON_TARGET, ON_TIP  # noqa: E402
 from netlfd.envs.rubber_band import BandConfiguration, RubberBandTask, loop_outline  # noqa: E402
 
-__all__ = ["plot_testbed", "band_polyline"]
+__all__ = ["plot_testbed", "band_polyline", "plot_paths", "plot_success_boxes"]
 
 _MODE_COLOURS = {
     "on_start": "tab:blue",
@@ -152,6 +153,94 @@ def plot_testbed(
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="lower right", ncol=2)
     side.set_title("side view (distance from the anchor)")
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def plot_paths(
+    panels: list[tuple[RubberBandTask, str, dict[str, tuple[np.ndarray, np.ndarray]]]],
+    path: str | Path,
+    title: str = "",
+) -> Path:
+    """Top views of tip paths on their configurations (Fig. 12b/c style), one panel per configuration.
+
+    Parameters
+    ----------
+    panels : list of (task, name, paths)
+        The configured testbed, the configuration's name and the paths drawn on it: label ->
+        ``(x (T, 3) m, mode (T,) band mode code)``; the end of each path is marked by the band's final mode.
+    path : str or Path
+        Output file.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    Path
+    """
+    cm = 100.0
+    n = max(1, len(panels))
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.6), squeeze=False)
+    for ax, (task, name, paths) in zip(axes[0], panels, strict=False):
+        for centre, radius, colour in (
+            (task.anchor, task.anchor_radius, "0.3"),
+            (task.start, task.pillar_radius, "tab:blue"),
+            (task.target, task.pillar_radius, "tab:green"),
+        ):
+            ax.add_patch(plt.Circle((centre[0] * cm, centre[1] * cm), radius * cm, color=colour, alpha=0.6))
+        for i, (label, (x, mode)) in enumerate(paths.items()):
+            x = np.asarray(x, dtype=float)
+            final = MODES[int(round(float(np.asarray(mode)[-1])))]
+            ax.plot(
+                x[:, 0] * cm,
+                x[:, 1] * cm,
+                color=f"C{i}",
+                lw=1.0,
+                label=f"{label} ({final.replace('_', ' ')})",
+            )
+            ax.plot(x[-1, 0] * cm, x[-1, 1] * cm, "o", ms=4, color=_MODE_COLOURS[final])
+        ax.set_title(name, fontsize=9)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("x (cm)")
+        ax.legend(fontsize=6, loc="lower left")
+    axes[0][0].set_ylabel("y (cm)")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_success_boxes(rates: dict[str, list[float]], path: str | Path) -> Path:
+    """Box plots of the participants' success rates per method (Fig. 13), with the means marked.
+
+    Parameters
+    ----------
+    rates : dict of str to list of float
+        Method title -> one success rate per participant, %.
+    path : str or Path
+        Output file.
+
+    Returns
+    -------
+    Path
+    """
+    names = list(rates)
+    fig, ax = plt.subplots(figsize=(1.3 * max(len(names), 2) + 1.5, 3.8))
+    ax.boxplot([rates[n] for n in names], showmeans=True)
+    ax.set_xticks(range(1, len(names) + 1), names, rotation=20, fontsize=8)
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(-5, 105)
+    ax.grid(axis="y", alpha=0.3)
+    ax.set_title("reproduction success on the novel configurations")
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -66,7 +66,9 @@ def noise_for(cfg, participant: int, condition: int, trial: int) -> Reproduction
 
 def perceived(task, noise: ReproductionNoise):
     """The configured testbed with its pillars where the robot perceives them."""
-    a, s, t = (np.asarray(p) + d for p, d in zip((task.anchor, task.start, task.target), noise.pillars))
+    a, s, t = (
+        np.asarray(p) + d for p, d in zip((task.anchor, task.start, task.target), noise.pillars, strict=True)
+    )
     return replace(task, anchor=tuple(a), start=tuple(s), target=tuple(t))
 
 

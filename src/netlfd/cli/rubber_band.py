@@ -1,0 +1,38 @@
+"""``netlfd study rubber-band``: the NetLfD rubber-band placement study from the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+#: The smallest run that exercises the whole study: 2 participants, every method, one trial per
+#: configuration, a fixed number of states (no BIC search).
+QUICK = {"participants": 2, "trials": 1, "n_states": [20]}
+
+
+def rubber_band(
+    participants: int = typer.Option(18, help="Simulated participants."),
+    seed: int = typer.Option(0, help="Seed of the participant population, demonstrations and noises."),
+    out: Path = typer.Option(Path("results/rubber-band"), help="Results folder (resumable)."),
+    workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
+    scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
+    quick: bool = typer.Option(False, help="Tiny run: 2 participants, 1 trial, 20 states without BIC."),
+) -> None:
+    """Run (or resume) the rubber-band placement study: WTP-HSMM attractor learning from teleoperated
+    demonstrations, variable-impedance reproduction on novel pillars (NetLfD Sec. V-B, Fig. 12-13)."""
+    from netlfd.studies.rubber_band.config import RubberBandStudyConfig
+    from netlfd.studies.rubber_band.study import run_rubber_band_study
+
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out: {out} is a file, not a folder")
+    if seed < 0:
+        raise ValueError(f"--seed: the seed must be >= 0, got {seed}")
+    cfg = RubberBandStudyConfig(participants=participants, seed=seed)
+    if quick:
+        for name, value in QUICK.items():
+            setattr(cfg, name, value)
+        cfg.participants = min(participants, QUICK["participants"])
+    report = run_rubber_band_study(cfg, out, workers=workers, scheduler=scheduler)
+    typer.echo(report.read_text())
+    typer.echo(f"results written to {Path(out).resolve()}")

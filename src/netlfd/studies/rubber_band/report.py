@@ -1,0 +1,144 @@
+"""``report.md`` of the rubber-band study: success beside the paper's, the statistics, repeats, observer."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from netlfd.studies.rubber_band.config import (
+    DELAYED_METHODS,
+    METHOD_TITLES,
+    METHODS,
+    PAPER_ANOVA,
+    PAPER_SUCCESS,
+    RubberBandStudyConfig,
+)
+
+__all__ = ["write_report"]
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{v:.1f} %"
+
+
+def write_report(out: Path, cfg: RubberBandStudyConfig, analysis: dict, figures: dict[str, Path]) -> Path:
+    """Write ``report.md`` from the analysis (:func:`~netlfd.studies.rubber_band.analysis.analyse`).
+
+    Returns
+    -------
+    Path
+        The report.
+    """
+    out = Path(out)
+    s = analysis["summary"]
+    lines = [
+        "# Rubber-band placement study (NetLfD Sec. V-B, Fig. 12-13)",
+        "",
+        f"{cfg.participants} simulated participants (population seed {cfg.seed}); 4 training configurations "
+        f"demonstrated without delay and under the time-varying delay (0.15-0.45 s, 15 s period, phase "
+        f"0.7 pi per demonstration, DBP 15 %, TDPA-ER), failed demonstrations repeated up to "
+        f"{cfg.max_attempts} times; 5 novel configurations x {cfg.trials} seeded reproduction trials per "
+        f"method (pillar perception noise {cfg.frame_noise_m * 1e3:.1f} mm, start noise "
+        f"{cfg.start_noise_m * 1e3:.1f} mm); success by the world's rules (the band ends stretched between "
+        "the anchor and the target pillar).",
+        "",
+        "## Success rate per method (mean over participants of each one's share of successful rows)",
+        "",
+        "| method | mean | sd | participants | paper |",
+        "|---|---|---|---|---|",
+    ]
+    for m in METHODS:
+        if m in s:
+            lines.append(
+                f"| {METHOD_TITLES[m]} | {_pct(s[m]['mean'])} | {s[m]['sd']:.1f} | {s[m]['n']} | "
+                f"{_pct(PAPER_SUCCESS[m])} |"
+            )
+    lines += ["", "## One-way ANOVA over the five methods learned from delayed demonstrations", ""]
+    df_b, df_w, f_paper = PAPER_ANOVA
+    a = analysis["anova"]
+    if a is None:
+        lines.append("Not computed (fewer than 2 participants or methods, or every rate equal).")
+    else:
+        lines.append(f"Measured: {a['text']}. Paper: F({df_b}, {df_w}) = {f_paper}, p < 0.001.")
+        lines.append("")
+        lines.append(
+            f"No delay (reference, not in the ANOVA): {_pct(s.get('no_delay', {}).get('mean'))} (paper 75 %)."
+        )
+        lines += [
+            "",
+            "Tukey HSD (95 %):",
+            "",
+            "| a | b | mean a - b (pp) | p | significant |",
+            "|---|---|---|---|---|",
+        ]
+        for t in analysis["tukey"]:
+            lines.append(
+                f"| {METHOD_TITLES[t['a']]} | {METHOD_TITLES[t['b']]} | {t['diff']:.1f} | {t['p']:.3f} | "
+                f"{'yes' if t['significant'] else 'no'} |"
+            )
+    lines += [
+        "",
+        "## Demonstrations",
+        "",
+        "| condition | demonstrations | repeated | repeats | mean attempts | undemonstrated |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c, r in analysis["repeats"].items():
+        und = ", ".join(r["undemonstrated"]) or "none"
+        lines.append(
+            f"| {c} | {r['demonstrations']} | {r['repeated']} | {r['repeats_total']} | "
+            f"{r['mean_attempts']:.2f} | {und} |"
+        )
+    o = analysis["observer"]
+    if o["n"]:
+        lines += [
+            "",
+            "Disturbance observer (force estimate against the simulator's true force, "
+            f"{o['n']} demonstrations): RMS error {o['rms_mean_n']:.3f} N on average (largest "
+            f"{o['rms_max_n']:.3f} N), against a true force of {o['true_force_rms_mean_n']:.3f} N RMS.",
+        ]
+    lines += ["", "Numbers of TP-HSMM states (BIC over " + ", ".join(map(str, cfg.n_states)) + "):", ""]
+    for c, ks in analysis["n_states"].items():
+        lines.append(f"- {c}: " + ", ".join(map(str, ks)))
+    lines += ["", "## Why reproductions failed", "", "| method | reason | rows |", "|---|---|---|"]
+    for m in METHODS:
+        for reason, n in sorted(analysis["failures"].get(m, {}).items(), key=lambda kv: -kv[1]):
+            lines.append(f"| {METHOD_TITLES[m]} | {reason} | {n} |")
+    lines += ["", "## What does not reproduce", ""]
+    lines += _differences(analysis)
+    lines += ["", "## Figures", ""]
+    for name, path in figures.items():
+        lines.append(f"![{name}]({Path(path).relative_to(out)})")
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _differences(analysis: dict) -> list[str]:
+    """Plain statements of where the measured study departs from the paper."""
+    s, out = analysis["summary"], []
+    for m in ("no_delay", "no_weight", "one_minus_rate"):
+        if m in s and PAPER_SUCCESS[m] is not None:
+            d = s[m]["mean"] - PAPER_SUCCESS[m]
+            if abs(d) > 10:
+                out.append(
+                    f"- {METHOD_TITLES[m]}: {s[m]['mean']:.1f} % measured against {PAPER_SUCCESS[m]} % "
+                    f"in the paper ({d:+.1f} pp)."
+                )
+    delayed = {m: s[m]["mean"] for m in DELAYED_METHODS if m in s}
+    weighted = {m: v for m, v in delayed.items() if m != "no_weight"}
+    if "no_weight" in delayed and weighted:
+        best = max(weighted, key=weighted.get)
+        if weighted[best] <= delayed["no_weight"]:
+            out.append(
+                f"- No weight metric beats No-Weight here (best {METHOD_TITLES[best]} "
+                f"{weighted[best]:.1f} % vs {delayed['no_weight']:.1f} %); the paper reports every metric "
+                "above No-Weight."
+            )
+        elif best != "one_minus_rate":
+            out.append(f"- The best metric is {METHOD_TITLES[best]}, not 1-RATE as in the paper.")
+    a = analysis["anova"]
+    if a is not None and a["p"] >= 0.05:
+        out.append(f"- The ANOVA finds no significant difference ({a['text']}); the paper's is p < 0.001.")
+    if a is None:
+        out.append("- No ANOVA (too few participants or methods).")
+    return out or ["- Every headline number is within 10 pp of the paper and the ANOVA is significant."]

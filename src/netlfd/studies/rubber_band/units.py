@@ -1,0 +1,170 @@
+"""One work unit: a participant's demonstrations in both conditions, weights, every method's skill and its
+reproductions on the novel configurations."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from netlfd.studies.rubber_band.config import (
+    CONDITION_OF,
+    CONDITIONS,
+    UNWEIGHTED,
+    RubberBandStudyConfig,
+)
+
+#: Weight metrics of the delayed methods (names of :mod:`netlfd.quality.weights`).
+_METRICS = ("delay_w", "force_rmse_lf", "hssim", "one_minus_rate")
+#: Methods whose reproductions are kept for the Fig. 12-style figure of the example participant.
+EXAMPLE_METHODS = ("no_delay", "no_weight", "one_minus_rate")
+#: Rate of the stored example paths, Hz.
+_STORE_HZ = 100
+
+
+def simulate_demonstrations(cfg: RubberBandStudyConfig, participant: int, conditions: list[str]) -> list:
+    """The participant's session (``demonstrations.participant_demonstrations``).
+
+    Letter trials, warm-up, then the four training configurations in each condition, every failed
+    demonstration repeated up to ``cfg.max_attempts`` times in all; session seed
+    ``seed * 1000 + participant``.
+
+    Returns
+    -------
+    list of Attempts
+        In session order, one per condition and training configuration.
+    """
+    from netlfd.studies.rubber_band.demonstrations import participant_demonstrations
+    from netlfd.teleop import Participant
+
+    return participant_demonstrations(
+        Participant.sample(participant, cfg.seed),
+        seed=int(cfg.seed) * 1000 + int(participant),
+        conditions=tuple(conditions),
+        max_attempts=cfg.max_attempts,
+    )
+
+
+def block_weights(recordings: list, rate_hz: float, block_s: float) -> dict[str, list[np.ndarray]]:
+    """Per-sample 1 s block weights of each metric, aligned with ``demonstration_ticks(rate_hz)``.
+
+    The whole recording is scored (``window="all"``: the band task has no writing contact to cut to).
+    """
+    from netlfd.envs.writing import WritingTask
+    from netlfd.quality import weight_table
+
+    # task only serves the letter's contact window and Oracle, neither of which is used here
+    table = weight_table(recordings, block_s=block_s, metrics=_METRICS, window="all", task=WritingTask())
+    return {m: table.per_sample(m, recordings, rate_hz, "all") for m in _METRICS}
+
+
+def run_unit(unit: dict, out: str, config: dict) -> dict:
+    """One participant: demonstrations, weights, every method's skill, reproductions and their success.
+
+    Parameters
+    ----------
+    unit : dict
+        ``{"participant": int}``.
+    out : str
+        Results folder (the example participant's paths go to ``trajectories/``).
+    config : dict
+        :class:`RubberBandStudyConfig` fields.
+
+    Returns
+    -------
+    dict
+        ``rows`` (participant, method, condition, trial, success, reason), ``demos`` (per condition and
+        training configuration: attempts, demonstrated, observer RMSE), ``n_states`` and ``bic`` per
+        condition, ``fallback_states`` per method.
+    """
+    from threadpoolctl import threadpool_limits
+
+    # small dense algebra: BLAS threads would only oversubscribe the cores under process workers
+    with threadpool_limits(limits=1):
+        return _run_unit(int(unit["participant"]), Path(out), RubberBandStudyConfig(**config))
+
+
+def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
+    from netlfd.envs.rubber_band import RubberBandTask, novel_configurations, training_configurations
+    from netlfd.studies.rubber_band.demonstrations import estimated_force, observer_error
+    from netlfd.studies.rubber_band.learning import attractor_data, fit_skill, select_n_states
+    from netlfd.studies.rubber_band.reproduction import noise_for, reproduce
+
+    base = RubberBandTask()
+    novel = novel_configurations()
+    conditions = [c for c in CONDITIONS if any(CONDITION_OF[m] == c for m in cfg.methods)]
+    demos_out, data, recordings, n_states, bic = [], {}, {}, {}, {}
+    store: dict[str, np.ndarray] = {}
+    configs = {c.name: c for c in training_configurations()}
+    for condition in conditions:
+        data[condition], recordings[condition] = [], []
+    for res in simulate_demonstrations(cfg, p, conditions):
+        rec, condition = res.recording, res.condition
+        info = {
+            "condition": condition,
+            "config": res.config,
+            "attempts": res.attempts,
+            "demonstrated": rec is not None,
+        }
+        if rec is not None:
+            force = estimated_force(rec)
+            info.update({f"observer_{k}_n": v for k, v in observer_error(rec).items()})
+            info["duration_s"] = float(rec.duration)
+            frames = base.configured(configs[res.config]).frames()
+            data[condition].append(attractor_data(rec, force, frames, cfg.rate_hz))
+            recordings[condition].append(rec)
+            if p == cfg.example_participant:
+                step = int(round(1.0 / (rec.dt * _STORE_HZ)))
+                store[f"demo/{condition}/{res.config}/x"] = np.asarray(rec["x_f"])[::step]
+                store[f"demo/{condition}/{res.config}/mode"] = np.asarray(rec["env_mode"])[::step]
+        demos_out.append(info)
+    for condition in conditions:
+        if data[condition]:
+            n_states[condition], scores = select_n_states(data[condition], cfg, cfg.seed)
+            bic[condition] = {str(k): v for k, v in scores.items()}
+    weights = {}
+    if "time_varying" in recordings and recordings["time_varying"]:
+        weights = block_weights(recordings["time_varying"], cfg.rate_hz, cfg.block_s)
+    rows, fallback = [], {}
+    for method in cfg.methods:
+        condition = CONDITION_OF[method]
+        skill = None
+        if data[condition]:
+            w = None if method in UNWEIGHTED else weights[method]
+            skill = fit_skill(data[condition], w, n_states[condition], cfg, random_state=cfg.seed)
+            fallback[method] = skill.fallback_states
+        for c, config in enumerate(novel):
+            task = base.configured(config)
+            for trial in range(cfg.trials):
+                if skill is None:  # nothing demonstrated in this condition: nothing to reproduce
+                    success, reason = False, "no demonstration to learn from"
+                else:
+                    ex, plan = reproduce(skill, task, noise_for(cfg, p, c, trial), cfg.hold_s)
+                    success, reason = bool(ex.success), ex.reason
+                    if p == cfg.example_participant and trial == 0 and method in EXAMPLE_METHODS:
+                        step = int(round(1000 / _STORE_HZ))
+                        store[f"rep/{method}/{config.name}/x"] = ex.x[::step]
+                        store[f"rep/{method}/{config.name}/mode"] = ex.states[::step, 0]
+                        store[f"rep/{method}/{config.name}/attractor"] = plan.attractor[::step]
+                rows.append(
+                    {
+                        "participant": p,
+                        "method": method,
+                        "condition": config.name,
+                        "trial": trial,
+                        "success": int(success),
+                        "reason": reason,
+                    }
+                )
+    if store:
+        path = trajectory_path(out, p)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez_compressed(tmp, **store)
+        tmp.replace(path)
+    return {"rows": rows, "demos": demos_out, "n_states": n_states, "bic": bic, "fallback_states": fallback}
+
+
+def trajectory_path(out: Path, participant: int) -> Path:
+    """File of the example participant's demonstration and reproduction paths (npz, 100 Hz)."""
+    return Path(out) / "trajectories" / f"p{participant:02d}.npz"

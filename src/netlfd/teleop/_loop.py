@@ -143,7 +143,7 @@ SIGNALS: tuple[tuple[str, int, str, str], ...] = (
     ("f_f", 3, "N", "follower PD force F_f, before PC2 (sent R2L)"),
     ("f_c", 3, "N", "follower controller force F_c, after PC2, before saturation"),
     ("f_env", 3, "N", "virtual-environment contact force (normal + friction), before saturation"),
-    ("sat_scale", 1, "1", "saturation factor applied to F_c + F_env at the follower"),
+    ("sat_scale", 1, "1", "force-limit factor at the follower: on F_c + F_env (virtual), on F_c (band)"),
     ("f_n", 1, "N", "normal contact force F_n"),
     ("intensity", 1, "1", "pencil intensity I = clip(F_n / F_sat, 0, 1), 0 below the deposit force"),
     ("x_l_hat", 3, "m", "leader position held at the follower (deadband + delay, ZOH)"),
@@ -1338,10 +1338,18 @@ def run_session(
                 fenv[1] = 0.0
         for i in range(3):
             ftot[i] = fc[i] + fenv[i]
-        ntot = math.sqrt(ftot[0] ** 2 + ftot[1] ** 2 + ftot[2] ** 2)
+        # the motors render a virtual surface, so its force shares their limit; the band and the pillars
+        # are physical and act beside the motors' limited command
+        if band:
+            ntot = math.sqrt(fc[0] ** 2 + fc[1] ** 2 + fc[2] ** 2)
+        else:
+            ntot = math.sqrt(ftot[0] ** 2 + ftot[1] ** 2 + ftot[2] ** 2)
         scale = fmax / ntot if ntot > fmax else 1.0
         for i in range(3):
-            ftot[i] *= scale
+            if band:
+                ftot[i] = fc[i] * scale + fenv[i]
+            else:
+                ftot[i] *= scale
         # log follower
         for i in range(3):
             row[C_XF + i] = xf[i]

@@ -1,0 +1,1 @@
+"""The rubber-band placement study of NetLfD Sec. V-B: teleoperated demonstrations, WTP-HSMM, reproduction."""

@@ -1,0 +1,79 @@
+"""Rubber-band demonstrations: repeats of failed attempts, the session order, the force observer."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from netlfd.envs.rubber_band import RubberBandTask, training_configurations
+from netlfd.studies.rubber_band.demonstrations import (
+    demonstrate,
+    estimated_force,
+    observer_error,
+    participant_demonstrations,
+)
+from netlfd.teleop.operator import Participant
+
+CLEAN = replace(
+    Participant(),
+    sigma_plan=0.0,
+    sigma_force=0.0,
+    calibration_sd=0.0,
+    weber=0.0,
+    remnant_ratio=0.0,
+    sigma_sdn=0.0,
+    sigma_ind=0.0,
+    lag_perception_sd=0.0,
+)
+TASK = RubberBandTask().configured(training_configurations()[1])
+
+
+@pytest.fixture(scope="module")
+def clean_demo():
+    res = demonstrate(TASK, CLEAN, 0.0, seed=0, config="B-E", condition="no_delay")
+    assert res.demonstrated and res.attempts == 1
+    return res.recording
+
+
+def test_the_observer_recovers_the_true_force_up_to_its_first_order_lag(clean_demo):
+    err = observer_error(clean_demo)
+    # exact against the truth low-passed at the observer's bandwidth: the device model is the simulator's
+    assert err["rms_vs_lowpassed"] < 1e-9
+    # against the unfiltered truth, the lag costs under 10 % of the force's rms
+    assert err["rms"] < 0.1 * err["true_rms"] and err["true_rms"] > 0.3
+    est = estimated_force(clean_demo)
+    assert est.shape == clean_demo["f_env"].shape and np.all(np.isfinite(est))
+
+
+def test_the_observer_never_reads_the_true_force(clean_demo):
+    blind = clean_demo.copy() if hasattr(clean_demo, "copy") else clean_demo
+    signals = {k: v for k, v in blind.signals.items() if k != "f_env"}
+    from netlfd.data import Recording
+
+    no_truth = Recording(signals, blind.dt, dict(blind.meta), dict(blind.info))
+    np.testing.assert_array_equal(estimated_force(no_truth), estimated_force(clean_demo))
+    with pytest.raises(ValueError, match="observer needs the signals"):
+        estimated_force(Recording({"t": signals["t"]}, blind.dt, {}, {}))
+
+
+def test_a_task_that_cannot_be_done_is_tried_max_attempts_times_and_left_undemonstrated():
+    impossible = replace(TASK, hook_gap=0.004)  # the operator aims outside the hook's capture zone
+    res = demonstrate(impossible, CLEAN, 0.0, seed=3, max_attempts=3, config="B-E", condition="no_delay")
+    assert not res.demonstrated and res.attempts == 3
+    assert res.reasons == ["not picked: the band is on the start pillar"] * 3
+    with pytest.raises(ValueError, match="max_attempts"):
+        demonstrate(TASK, CLEAN, 0.0, seed=0, max_attempts=0)
+
+
+def test_a_session_demonstrates_each_configuration_per_condition_in_order_with_the_belief_carried():
+    res = participant_demonstrations(CLEAN, seed=1, after_letter=False)
+    names = [c.name for c in training_configurations()]
+    assert [(r.condition, r.config) for r in res] == [("no_delay", n) for n in names] + [
+        ("time_varying", n) for n in names
+    ]
+    for prev, nxt in zip(res[:-1], res[1:], strict=True):
+        if nxt.recording is not None and nxt.attempts == 1:
+            assert nxt.recording.meta["belief_start"] == pytest.approx(prev.belief_end)
+    tv = [r for r in res if r.condition == "time_varying" and r.demonstrated]
+    assert tv and all(r.recording.meta["channel"]["forward"]["kind"] == "sinusoidal" for r in tv)
+    assert all(r.demonstrated for r in res if r.condition == "no_delay")  # a clean operator at d = 0

@@ -212,8 +212,9 @@ def estimated_force(recording: Recording, gain: float = OBSERVER_GAIN) -> np.nda
     """Environment force on the follower from a momentum disturbance observer, shape (T, 3), N.
 
     The observer knows what the device's controller knows: the follower's measured velocity (``v_f_est``),
-    the force its motors applied (``f_c`` times the force-limit factor ``sat_scale``) and the device model (mass, viscous
-    damping, Coulomb friction of :class:`~netlfd.teleop.config.DeviceParams` as stored in the recording).
+    the force its motors applied (``f_c`` times the force-limit factor ``sat_scale``) and the device model
+    (mass, viscous damping, Coulomb friction of :class:`~netlfd.teleop.config.DeviceParams` as stored in
+    the recording).
     It never reads the simulator's ``f_env``.
     """
     recording.require(("v_f_est", "f_c", "sat_scale"), "the disturbance observer")

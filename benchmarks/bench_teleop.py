@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from netlfd.envs.rubber_band import RubberBandTask
 from netlfd.envs.writing import WritingTask
 from netlfd.teleop import DeadbandConfig, simulate
 
@@ -27,11 +28,12 @@ import sys, time
 import numpy as np
 from netlfd.teleop import _loop
 from netlfd.teleop.session import build_inputs
+from netlfd.envs.rubber_band import RubberBandTask
 from netlfd.envs.writing import WritingTask
 
-LETTER = WritingTask()
-delay, n = float(sys.argv[1]), int(sys.argv[2])
-args, _ = build_inputs(LETTER, participant=0, delay=delay, seed=0)
+delay, n, world = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+task = WritingTask() if world == "letter" else RubberBandTask().teleop_task()
+args, _ = build_inputs(task, participant=0, delay=delay, seed=0)
 best = float("inf")
 for _ in range(2):
     start = time.perf_counter()
@@ -41,11 +43,11 @@ print(best / (n * 1e-3))
 """
 
 
-def _python_seconds_per_sim_second(delay: float, n_ticks: int = 1000) -> float:
+def _python_seconds_per_sim_second(delay: float, n_ticks: int = 1000, world: str = "letter") -> float:
     """The same kernel as plain Python: a fresh interpreter with numba's JIT disabled."""
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     out = subprocess.run(
-        [sys.executable, "-c", _PLAIN_PYTHON, str(delay), str(n_ticks)],
+        [sys.executable, "-c", _PLAIN_PYTHON, str(delay), str(n_ticks), world],
         env=env,
         check=True,
         capture_output=True,
@@ -64,6 +66,13 @@ def main() -> None:
         )
         ref = _python_seconds_per_sim_second(delay)
         report(f"teleop full loop d={delay:g} s (wall s per simulated s; 1/ours = x real time)", ours, ref)
+    band = RubberBandTask().teleop_task()
+    for delay in (0.0, 0.3):
+        rec = simulate(band, participant=0, delay=delay, seed=0)
+        wall = best_time(lambda d=delay: simulate(band, participant=0, delay=d, seed=0), repeat=5)
+        ours = wall / rec.duration
+        ref = _python_seconds_per_sim_second(delay, world="band")
+        report(f"teleop rubber-band loop d={delay:g} s (wall s per simulated s)", ours, ref)
     seeds = range(3)
 
     def rates(db: DeadbandConfig) -> dict[str, float]:

@@ -145,3 +145,20 @@ def test_weights_finite_in_unit_interval_whatever_the_signals(seed, base_pair):
         for m in METRICS:
             flat = np.concatenate(wt.weights[m])
             assert np.all(np.isfinite(flat)) and np.all((flat >= 0) & (flat <= 1)), m
+
+
+def test_transparency_weights_score_a_rubber_band_demonstration_and_oracle_refuses_it():
+    from netlfd.envs.rubber_band import RubberBandTask
+    from netlfd.quality.weights import weight_table
+    from netlfd.teleop.channel import SinusoidalDelay
+
+    rec = simulate(RubberBandTask().teleop_task(), 2, SinusoidalDelay.netlfd(1), seed=1)
+    table = weight_table([rec], block_s=1.0, metrics=("delay_w", "force_rmse_lf", "hssim", "one_minus_rate"))
+    n_blocks = int(np.ceil(rec.duration))  # the whole recording (no paper to be in contact with)
+    for m in ("delay_w", "force_rmse_lf", "hssim", "one_minus_rate"):
+        assert table.weights[m][0].shape == (n_blocks,)
+    # the delay weight follows the sinusoid: the block of the largest delay has the smallest weight
+    delays = table.raw["delay_w"][0]
+    assert np.argmin(table.weights["delay_w"][0]) == np.nanargmax(delays)
+    with pytest.raises(ValueError, match="rubber_band.*Oracle"):
+        weight_table([rec], block_s=1.0, metrics=("oracle_force",))

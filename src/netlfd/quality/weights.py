@@ -83,7 +83,10 @@ def metric_signals(metric: str, alignment: str = "delay") -> tuple[str, ...]:
     return METRIC_SIGNALS[metric] + (_ALIGNMENT_SIGNALS.get(alignment, ()) if force else ())
 
 
-def _task_of(rec: Recording) -> WritingTask:
+def _task_of(rec: Recording) -> WritingTask | None:
+    """The letter the recording was written on; None for a recording of another world."""
+    if rec.meta.get("task_kind", "writing") != "writing":
+        return None
     d = rec.meta.get("task")
     return WritingTask.from_dict(d) if d else WritingTask()
 
@@ -125,8 +128,8 @@ def demonstration_metrics(
         :func:`metric_signals` names and refuses a recording without them.
     window : {"contact", "all"}
         Part of the recording that is scored: from the first to the last tick in contact (the letter
-        itself; default; the whole recording if it never touches the paper), or everything including
-        approach and lift-off. Blocks start at the window start.
+        itself; default; the whole recording if it never touches the paper or is of another world, such as
+        the rubber band), or everything including approach and lift-off. Blocks start at the window start.
     task : WritingTask, optional
         Reference for Oracle (default: the task stored in the recording).
     alignment : {"delay", "held_packet"}
@@ -155,8 +158,15 @@ def demonstration_metrics(
             f"demonstration_metrics: recording {rec.label!r}: the delay ({np.max(rec['delay_r2l'])} s) is "
             f"longer than the demonstration ({rec.duration} s)"
         )
+    if {"oracle_force", "oracle_position"} & set(metrics) and task is None:
+        raise ValueError(
+            f"demonstration_metrics: recording {rec.label!r} is of the world "
+            f"{rec.meta.get('task_kind')!r}; the Oracle metrics score a letter (pass task=WritingTask(...))"
+        )
     if window == "contact":
         try:
+            if task is None:  # another world: no paper to be in contact with
+                raise ValueError
             lo, hi = rec.contact_range(task.f_deposit)
         except ValueError:  # never on the paper: score the whole recording
             lo, hi = 0, n

@@ -50,11 +50,9 @@ def block_weights(recordings: list, rate_hz: float, block_s: float) -> dict[str,
 
     The whole recording is scored (``window="all"``: the band task has no writing contact to cut to).
     """
-    from netlfd.envs.writing import WritingTask
     from netlfd.quality import weight_table
 
-    # task only serves the letter's contact window and Oracle, neither of which is used here
-    table = weight_table(recordings, block_s=block_s, metrics=_METRICS, window="all", task=WritingTask())
+    table = weight_table(recordings, block_s=block_s, metrics=_METRICS, window="all")
     return {m: table.per_sample(m, recordings, rate_hz, "all") for m in _METRICS}
 
 

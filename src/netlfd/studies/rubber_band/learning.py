@@ -222,6 +222,10 @@ def fit_skill(
     data, w = [data[i] for i in keep], [w[i] for i in keep]
     X = [d.attractor for d in data]
     F = [d.frames for d in data]
+    # a metric can leave only a block or two with non-zero weight (e.g. when one block's raw value is the
+    # best possible, 0, and the normalisation min v / v zeroes the rest): the model then gets at most one
+    # state per weighted sample, and the skill is as poor as its weights make it
+    n_states = min(int(n_states), int(sum(np.count_nonzero(wi) for wi in w)))
     model = _model(n_states, cfg, random_state).fit(X, F, sample_weight=w)
     labels = [model.predict(x, f) for x, f in zip(X, F, strict=True)]
     means = [model.to_global(f)[0] for f in F]

@@ -123,7 +123,7 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
     weights = {}
     if "time_varying" in recordings and recordings["time_varying"]:
         weights = block_weights(recordings["time_varying"], cfg.rate_hz, cfg.block_s)
-    rows, fallback = [], {}
+    rows, fallback, used = [], {}, {}
     for method in cfg.methods:
         condition = CONDITION_OF[method]
         skill = None
@@ -131,6 +131,7 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
             w = None if method in UNWEIGHTED else weights[method]
             skill = fit_skill(data[condition], w, n_states[condition], cfg, random_state=cfg.seed)
             fallback[method] = skill.fallback_states
+            used[method] = int(skill.model.n_states)
         for c, config in enumerate(novel):
             task = base.configured(config)
             for trial in range(cfg.trials):
@@ -160,7 +161,14 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
         tmp = path.with_suffix(".tmp.npz")
         np.savez_compressed(tmp, **store)
         tmp.replace(path)
-    return {"rows": rows, "demos": demos_out, "n_states": n_states, "bic": bic, "fallback_states": fallback}
+    return {
+        "rows": rows,
+        "demos": demos_out,
+        "n_states": n_states,
+        "n_states_used": used,
+        "bic": bic,
+        "fallback_states": fallback,
+    }
 
 
 def trajectory_path(out: Path, participant: int) -> Path:

@@ -123,3 +123,37 @@ def test_attractor_learning_compensates_a_contact_force_in_new_situations():
                 x = x + DT / 10 * v
         assert np.linalg.norm(x - g) < 0.005
         assert np.linalg.norm(rep.trajectory[-1, :2] - g) > 0.015  # the attractor is beyond the goal
+
+
+def test_duration_sequence_visits_each_state_for_its_duration_mode():
+    from netlfd.control.reproduction import duration_sequence
+
+    d = np.arange(1, 11)
+    pmf = np.stack([np.exp(-0.5 * (d - m) ** 2) for m in (3.0, 1.0, 6.2)])
+    log_pmf = np.log(pmf / pmf.sum(axis=1, keepdims=True))
+    np.testing.assert_array_equal(duration_sequence(log_pmf, 12), [0, 0, 0, 1, 2, 2, 2, 2, 2, 2, 2, 2])
+    np.testing.assert_array_equal(duration_sequence(log_pmf, 5), [0, 0, 0, 1, 2])  # cut at the horizon
+    np.testing.assert_array_equal(duration_sequence(log_pmf, 4, order=[2, 0]), [2, 2, 2, 2])
+    with pytest.raises(ValueError, match="order"):
+        duration_sequence(log_pmf, 4, order=[3])
+
+
+def test_the_durations_sequence_keeps_a_short_state_the_forward_argmax_skips():
+    """Demonstrations with jittered timing: a brief dip the forward variable's per-step argmax passes over."""
+    rng = np.random.default_rng(2)
+    X = []
+    for _ in range(6):
+        lens = [int(rng.integers(20, 60)), 4, int(rng.integers(20, 60))]
+        levels = [0.0, 1.0, 0.2]
+        X.append(np.concatenate([np.full(n, v) for n, v in zip(lens, levels, strict=True)])[:, None])
+        X[-1] = X[-1] + rng.normal(scale=0.01, size=X[-1].shape)
+    model = HSMM(n_states=3, topology="left-right", init="kbins", random_state=0, reg_covar=1e-4).fit(X)
+    short = int(np.argmax(model.means_[:, 0]))
+    lqt = LQT(DT, 1, control_cost=1e-6)
+    fwd = reproduce(model, lqt, 100, sequence="forward")
+    dur = reproduce(model, lqt, 100, sequence="durations")
+    assert set(dur.states) == {0, 1, 2} and np.all(np.diff(dur.states) >= 0)
+    assert np.sum(dur.states == short) == 1 + np.argmax(model.duration_log_pmf()[0][short])
+    assert short not in set(fwd.states)  # the paper's per-step argmax skips it
+    with pytest.raises(ValueError, match="sequence"):
+        reproduce(model, lqt, 100, sequence="viterbi")

@@ -18,6 +18,9 @@ def rubber_band(
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
     quick: bool = typer.Option(False, help="Tiny run: 2 participants, 1 trial, 20 states without BIC."),
+    sequence: str = typer.Option(
+        "forward", help="Reproduction state sequence: 'forward' (the paper's) or 'durations'."
+    ),
 ) -> None:
     """Run (or resume) the rubber-band placement study: WTP-HSMM attractor learning from teleoperated
     demonstrations, variable-impedance reproduction on novel pillars (NetLfD Sec. V-B, Fig. 12-13)."""
@@ -28,7 +31,7 @@ def rubber_band(
         raise ValueError(f"--out: {out} is a file, not a folder")
     if seed < 0:
         raise ValueError(f"--seed: the seed must be >= 0, got {seed}")
-    cfg = RubberBandStudyConfig(participants=participants, seed=seed)
+    cfg = RubberBandStudyConfig(participants=participants, seed=seed, state_sequence=sequence)
     if quick:
         for name, value in QUICK.items():
             setattr(cfg, name, value)

@@ -13,7 +13,10 @@ import numpy as np
 
 from netlfd.control.lqt import LQT
 
-__all__ = ["Reproduction", "reproduce", "state_sequence"]
+__all__ = ["Reproduction", "duration_sequence", "reproduce", "state_sequence", "SEQUENCES"]
+
+#: How :func:`reproduce` picks the state per step (see there).
+SEQUENCES = ("forward", "durations")
 
 
 def state_sequence(activations: np.ndarray, revisit: bool = False) -> np.ndarray:
@@ -51,6 +54,41 @@ def state_sequence(activations: np.ndarray, revisit: bool = False) -> np.ndarray
     return states
 
 
+def duration_sequence(log_duration_pmf: np.ndarray, n_steps: int, order=None) -> np.ndarray:
+    """States in order, each for its most likely duration: the most likely path of a left-right HSMM.
+
+    Without observations, a left-right HSMM's most likely path visits every state once, in order, and
+    its probability factorises over the states' durations, so each state lasts its duration mode. (The
+    per-step argmax of the forward variable instead skips a short state whenever the timing uncertainty
+    accumulated before it spreads its probability below that of its neighbours.)
+
+    Parameters
+    ----------
+    log_duration_pmf : (K, D) array
+        ``log p_i(d)`` for d = 1..D (e.g. ``HSMM.duration_log_pmf()[0]``).
+    n_steps : int
+        Horizon; the last state is held to the end, or the sequence is cut there.
+    order : sequence of int, optional
+        Visiting order (default 0..K-1, a left-right model's).
+
+    Returns
+    -------
+    (n_steps,) int array
+    """
+    log_pmf = np.asarray(log_duration_pmf, dtype=np.float64)
+    if log_pmf.ndim != 2 or log_pmf.shape[1] < 1:
+        raise ValueError(f"log_duration_pmf must have shape (K, D), got {log_pmf.shape}")
+    K = log_pmf.shape[0]
+    order = np.arange(K) if order is None else np.asarray(order, dtype=np.int64)
+    if order.ndim != 1 or order.size == 0 or order.min() < 0 or order.max() >= K:
+        raise ValueError(f"order must list states of the model's {K}, got {order}")
+    modes = 1 + log_pmf.argmax(axis=1)
+    seq = np.repeat(order, modes[order])
+    if seq.size >= n_steps:
+        return seq[:n_steps].copy()
+    return np.concatenate([seq, np.full(n_steps - seq.size, order[-1])])
+
+
 @dataclass(frozen=True)
 class Reproduction:
     """Result of :func:`reproduce`.
@@ -85,6 +123,7 @@ def reproduce(
     x0=None,
     method: str = "riccati",
     revisit: bool = False,
+    sequence: str = "forward",
 ) -> Reproduction:
     """Reproduce a skill from a fitted HSMM (or TP-HSMM for new ``frames``) with LQT.
 
@@ -110,6 +149,10 @@ def reproduce(
     revisit : bool
         Let the state sequence return to states it has left (see :func:`state_sequence`; the default
         guard keeps a full-topology model from starting the skill over past the demonstrations' length).
+    sequence : {"forward", "durations"}
+        ``"forward"``: the most likely state at each step from the forward variable (NetLfD Sec. V-B);
+        ``"durations"``: the most likely path of a left-right model, each state in order for its duration
+        mode (:func:`duration_sequence`), which visits the short states the per-step argmax skips.
 
     Returns
     -------
@@ -119,8 +162,15 @@ def reproduce(
         raise ValueError(f"n_steps must be an integer of at least 2, got {n_steps!r}")
     if not hasattr(model, "means_"):
         raise ValueError(f"{type(model).__name__} is not fitted yet: call fit first")
+    if sequence not in SEQUENCES:
+        raise ValueError(f"sequence must be one of {SEQUENCES}, got {sequence!r}")
     h = model.forward_variable(n_steps=n_steps)
-    states = state_sequence(h, revisit)
+    if sequence == "forward":
+        states = state_sequence(h, revisit)
+    else:
+        if getattr(model, "topology", None) != "left-right":
+            raise ValueError('sequence="durations" needs a left-right model (topology="left-right")')
+        states = duration_sequence(model.duration_log_pmf()[0], n_steps)
     if frames is None:
         if hasattr(model, "to_global"):
             raise ValueError("a task-parameterized model needs the frames of the new situation")

@@ -85,6 +85,10 @@ class RubberBandStudyConfig:
         Standard deviation of the perceived pillar positions (the frames' origins, horizontally), m.
     hold_s : float
         Time the last attractor sample is held at the end of a reproduction, s.
+    state_sequence : {"forward", "durations"}
+        How a reproduction picks its state per step: ``"forward"``, the most likely state at each step
+        from the HSMM forward variable (the paper's); ``"durations"``, the most likely path of the
+        left-right model (each state in order for its duration mode), which does not skip short states.
     example_participant : int
         Participant shown in the Fig. 12-style figures.
     """
@@ -96,7 +100,7 @@ class RubberBandStudyConfig:
     max_attempts: int = 5
     block_s: float = 1.0
     rate_hz: float = 20.0
-    n_states: list[int] = field(default_factory=lambda: [16, 20, 24])
+    n_states: list[int] = field(default_factory=lambda: [16, 24, 32, 40, 48])
     n_iter: int = 50
     reg_covar: float = 2.5e-7
     lqt_control_cost: float = 1e-3
@@ -104,6 +108,7 @@ class RubberBandStudyConfig:
     start_noise_m: float = 0.5e-3
     frame_noise_m: float = 0.5e-3
     hold_s: float = 1.0
+    state_sequence: str = "forward"
     example_participant: int = 0
 
     def check(self) -> None:
@@ -119,6 +124,8 @@ class RubberBandStudyConfig:
             raise ValueError(f"trials must be at least 1, got {self.trials}")
         if self.max_attempts < 1:
             raise ValueError(f"max_attempts must be at least 1, got {self.max_attempts}")
+        if self.state_sequence not in ("forward", "durations"):
+            raise ValueError(f"state_sequence must be 'forward' or 'durations', got {self.state_sequence!r}")
         if not self.n_states or min(self.n_states) < 2:
             raise ValueError(f"n_states must list numbers of states >= 2, got {self.n_states}")
         for name in ("block_s", "rate_hz", "reg_covar", "lqt_control_cost", "hold_s"):

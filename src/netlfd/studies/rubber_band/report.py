@@ -39,7 +39,12 @@ def write_report(out: Path, cfg: RubberBandStudyConfig, analysis: dict, figures:
         f"{cfg.max_attempts} times; 5 novel configurations x {cfg.trials} seeded reproduction trials per "
         f"method (pillar perception noise {cfg.frame_noise_m * 1e3:.1f} mm, start noise "
         f"{cfg.start_noise_m * 1e3:.1f} mm); success by the world's rules (the band ends stretched between "
-        "the anchor and the target pillar).",
+        "the anchor and the target pillar). Reproduction state sequence: "
+        + (
+            "the most likely state at each step from the HSMM forward variable (the paper's)."
+            if cfg.state_sequence == "forward"
+            else "each state of the left-right model in order for its duration mode (`--sequence durations`)."
+        ),
         "",
         "## Success rate per method (mean over participants of each one's share of successful rows)",
         "",

@@ -92,7 +92,9 @@ class Plan:
     damping: np.ndarray
 
 
-def plan(skill, frames: list, start_offset: np.ndarray | None = None, dt: float = 1e-3) -> Plan:
+def plan(
+    skill, frames: list, start_offset: np.ndarray | None = None, dt: float = 1e-3, sequence: str = "forward"
+) -> Plan:
     """The Eq. 13 command of a skill for the frames of a situation.
 
     Parameters
@@ -104,6 +106,9 @@ def plan(skill, frames: list, start_offset: np.ndarray | None = None, dt: float 
         Added to the start point (the first state's global mean), m.
     dt : float
         Follower period, s.
+    sequence : {"forward", "durations"}
+        State sequence of the reproduction (:func:`netlfd.control.reproduction.reproduce`): the paper's
+        per-step argmax of the forward variable, or each state in order for its duration mode.
 
     Returns
     -------
@@ -120,7 +125,7 @@ def plan(skill, frames: list, start_offset: np.ndarray | None = None, dt: float 
     x0 = means[first] + (np.zeros(3) if start_offset is None else np.asarray(start_offset, dtype=float))
     step = 1.0 / skill.rate_hz
     lqt = LQT(step, 3, 2, skill.lqt_control_cost)
-    rep = lqt_reproduce(model, lqt, n, frames=frames, dims=[0, 1, 2], x0=x0)
+    rep = lqt_reproduce(model, lqt, n, frames=frames, dims=[0, 1, 2], x0=x0, sequence=sequence)
     coarse = np.arange(n) * step
     fine = np.arange(int(round(coarse[-1] / dt)) + 1) * dt
     y = np.column_stack([np.interp(fine, coarse, rep.trajectory[:, j]) for j in range(3)])
@@ -130,7 +135,9 @@ def plan(skill, frames: list, start_offset: np.ndarray | None = None, dt: float 
     return Plan(attractor=y, states=states, stiffness=stiffness, damping=damping)
 
 
-def reproduce(skill, task, noise: ReproductionNoise | None = None, hold_s: float = 1.0):
+def reproduce(
+    skill, task, noise: ReproductionNoise | None = None, hold_s: float = 1.0, sequence: str = "forward"
+):
     """Reproduce a skill on a configured testbed and judge it by the world's rules.
 
     Parameters
@@ -142,6 +149,8 @@ def reproduce(skill, task, noise: ReproductionNoise | None = None, hold_s: float
         Perception and start noise (none by default).
     hold_s : float
         Time the last attractor sample is held, s.
+    sequence : {"forward", "durations"}
+        State sequence (see :func:`plan`).
 
     Returns
     -------
@@ -150,5 +159,5 @@ def reproduce(skill, task, noise: ReproductionNoise | None = None, hold_s: float
     plan : Plan
     """
     noise = ReproductionNoise.none() if noise is None else noise
-    p = plan(skill, perceived(task, noise).frames(), noise.start)
+    p = plan(skill, perceived(task, noise).frames(), noise.start, sequence=sequence)
     return task.execute(p.attractor, p.stiffness, p.damping, hold=hold_s), p

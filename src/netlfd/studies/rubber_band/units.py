@@ -138,7 +138,8 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
                 if skill is None:  # nothing demonstrated in this condition: nothing to reproduce
                     success, reason = False, "no demonstration to learn from"
                 else:
-                    ex, plan = reproduce(skill, task, noise_for(cfg, p, c, trial), cfg.hold_s)
+                    noise = noise_for(cfg, p, c, trial)
+                    ex, plan = reproduce(skill, task, noise, cfg.hold_s, cfg.state_sequence)
                     success, reason = bool(ex.success), ex.reason
                     if p == cfg.example_participant and trial == 0 and method in EXAMPLE_METHODS:
                         step = int(round(1000 / _STORE_HZ))

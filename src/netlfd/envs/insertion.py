@@ -5,6 +5,10 @@ the object (the nominal pose relative to the object plus a random coarse-stage e
 applies a target pose (and optional wrench) given in the bottleneck frame for one decision period (10 ms =
 10 control ticks), then returns an :class:`Observation` whose ``d`` is the oHMM-PA sample (x, y, z, r_x,
 r_y, r_z, F_x, F_y, F_z).
+
+Every scene has a wrist camera (``"wrist"``, on a bracket beside the hand, looking at the object under the
+tool; :meth:`InsertionEnv.render`) and visual-only colour marks on the object's table that make its position
+and yaw visible: the visual coarse stage (:mod:`netlfd.vision`) learns the bottleneck from its images.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import mujoco
 import numpy as np
 
 from netlfd.control.impedance import ArmState, CartesianImpedanceController, rotation_error
+from netlfd.envs._mjcf import pose_attrs, vec
+from netlfd.envs.camera import OPENCV_FROM_MUJOCO, WristRenderer, camera_intrinsics
 from netlfd.envs.frames import (
     invert_pose,
     make_pose,
@@ -35,7 +41,12 @@ TOOL_DOWN = rot_x(np.pi)
 #: changing one (say the coarse-stage error model) leaves the others (object pose, variation) unchanged.
 STREAM_POSE, STREAM_VARIATION, STREAM_COARSE, STREAM_SENSOR = 0, 1, 2, 3
 #: Coarse-stage models of the bottleneck error (``InsertionParams.coarse``).
-COARSE_MODELS = ("gaussian",)
+COARSE_MODELS = ("gaussian", "vision")
+#: Name of the wrist camera in every insertion scene.
+WRIST_CAMERA = "wrist"
+# No shadow maps and no multisampling: each costs several times the rest of a small offscreen frame on a
+# CPU (Mesa llvmpipe), and the camera needs the object's shape and colours, not soft edges.
+_VISUAL_XML = '<visual><quality shadowsize="0" offsamples="0"/><headlight ambient="0.3 0.3 0.3"/></visual>'
 
 
 @dataclass
@@ -52,11 +63,14 @@ class InsertionParams:
         Half-width of the uniform position perturbation of the object per ``pose_seed``, m.
     pose_range_yaw_deg : float
         Half-width of the uniform yaw perturbation of the object per ``pose_seed``, deg.
-    coarse : {"gaussian"}
+    coarse : {"gaussian", "vision"}
         Model of the coarse stage's bottleneck error. ``"gaussian"``: a zero-mean Gaussian in x, y and yaw
         with ``bottleneck_pos_std`` and ``bottleneck_yaw_std_deg``, the error of a visual servo to about
-        a millimetre (Johns 2021 reports errors of this order for its bottleneck network). The visual
-        coarse stage (``"vision"``) is not built yet.
+        a millimetre (Johns 2021 reports errors of this order for its bottleneck network). ``"vision"``:
+        the arm starts at the coarse stage's start, the bottleneck of the object's nominal pose (the robot
+        knows where on the table the object stands roughly, not its pose); the visual coarse stage
+        (:mod:`netlfd.vision`) servoes from there and :meth:`InsertionEnv.set_coarse_error` puts the
+        bottleneck where it stopped.
     bottleneck_pos_std : float
         Standard deviation of the coarse-stage position error of the bottleneck pose (x, y per axis), m.
         It acts on demonstrations and trials alike, so replayed key points miss the part by about
@@ -83,6 +97,15 @@ class InsertionParams:
         ``reset``) and of its white noise per 1 kHz reading, N.
     ft_torque_bias_std, ft_torque_noise_std : float
         The same for the sensor's torque channels, N m.
+    camera_size : int
+        Width and height of the wrist camera's images, pixels.
+    camera_fovy_deg : float
+        The wrist camera's vertical field of view, deg.
+    camera_offset : float
+        Distance of the wrist camera from the tool axis, along the hand x axis at the flange, m: far enough
+        that the tool does not hide the object at the bottleneck.
+    camera_look_depth : float
+        Distance below the TCP at which the camera's optical axis crosses the tool axis, m.
     """
 
     object_xy: tuple[float, float] = (0.5, 0.0)
@@ -105,6 +128,10 @@ class InsertionParams:
     ft_noise_std: float = 0.05
     ft_torque_bias_std: float = 0.01
     ft_torque_noise_std: float = 0.002
+    camera_size: int = 64
+    camera_fovy_deg: float = 60.0
+    camera_offset: float = 0.1
+    camera_look_depth: float = 0.04
 
 
 @dataclass
@@ -205,7 +232,17 @@ class InsertionEnv:
         )
         self._ft_noise = np.repeat([p.ft_noise_std, p.ft_torque_noise_std], 3)
         self._ft_tare = np.zeros(6)
-        if pose_seed is None:
+        self._nominal_bottleneck = make_pose(
+            [0.0, 0.0, self.entry_height() + p.bottleneck_clearance],
+            rot_z(np.deg2rad(p.bottleneck_tool_yaw_deg)) @ TOOL_DOWN,
+        )
+        #: The error-free bottleneck pose of the TCP in the world, shape (4, 4): what the one demonstration
+        #: of the bottleneck shows the visual coarse stage.
+        self.true_bottleneck_pose = self.object_base_pose @ self._nominal_bottleneck
+        if p.coarse == "vision":
+            nominal_base = make_pose([p.object_xy[0], p.object_xy[1], p.table_height], np.eye(3))
+            err = self.planar_error(nominal_base @ self._nominal_bottleneck)
+        elif pose_seed is None:
             err = np.zeros(3)
         else:
             coarse_rng = self._stream(STREAM_COARSE)
@@ -215,20 +252,16 @@ class InsertionEnv:
                     [np.deg2rad(coarse_rng.normal(0.0, p.bottleneck_yaw_std_deg))],
                 ]
             )
-        nominal = make_pose(
-            [0.0, 0.0, self.entry_height() + p.bottleneck_clearance],
-            rot_z(np.deg2rad(p.bottleneck_tool_yaw_deg)) @ TOOL_DOWN,
-        )
-        error = make_pose([err[0], err[1], 0.0], rot_z(err[2]))
-        #: Bottleneck pose of the TCP in the world frame, shape (4, 4): where the fine phase starts.
-        self.bottleneck_pose = self.object_base_pose @ error @ nominal
+        self.set_coarse_error(err)
         tool_xml, tcp_z, tool_mass = self._tool_xml()
         tool = (
             f'<body name="tool"><inertial pos="0 0 {tcp_z / 2:.6g}" mass="{tool_mass}" '
             f'diaginertia="1e-4 1e-4 1e-4"/>{tool_xml}</body>'
         )
         world_xml, extra_xml = self._world_xml()
-        xml = panda_scene_xml(tool, tcp_z, world_xml, extra_xml)
+        xml = panda_scene_xml(
+            tool + self._camera_xml(tcp_z), tcp_z, world_xml + self._marks_xml(), extra_xml + _VISUAL_XML
+        )
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.controller = CartesianImpedanceController(
@@ -245,7 +278,7 @@ class InsertionEnv:
         nv = self.model.nv
         self._jac = np.zeros((6, nv))
         self._mass = np.zeros((nv, nv))
-        self._q_bottleneck = None
+        self._renderer: WristRenderer | None = None
         self.last_observation: Observation | None = None
 
     def _stream(self, purpose: int) -> np.random.Generator:
@@ -253,6 +286,38 @@ class InsertionEnv:
         streams, seed 0, differ from pose seed 0's)."""
         seed = 0 if self.pose_seed is None else int(self.pose_seed) + 1
         return np.random.default_rng([seed, self.task_id, purpose])
+
+    def _camera_xml(self, tcp_z: float) -> str:
+        """The wrist camera in the hand frame: ``camera_offset`` beside the tool axis at the flange, its
+        optical axis crossing the tool axis ``camera_look_depth`` below the TCP, image x along the hand y."""
+        p = self.params
+        if p.camera_size < 8 or p.camera_offset <= 0 or tcp_z + p.camera_look_depth <= 0:
+            raise ValueError(
+                f"wrist camera needs camera_size >= 8 and a positive offset, got {p.camera_size}, "
+                f"{p.camera_offset}"
+            )
+        ahead = np.array([-p.camera_offset, 0.0, tcp_z + p.camera_look_depth])
+        ahead /= np.linalg.norm(ahead)
+        x_axis = np.array([0.0, 1.0, 0.0])
+        # MuJoCo cameras look along their -z axis: y = z x x with z = -ahead.
+        y_axis = np.cross(-ahead, x_axis)
+        return (
+            f'<camera name="{WRIST_CAMERA}" pos="{p.camera_offset:.9g} 0 0" '
+            f'xyaxes="{vec(x_axis)} {vec(y_axis)}" fovy="{p.camera_fovy_deg:.9g}"/>'
+        )
+
+    def _marks_xml(self) -> str:
+        """Visual-only colour marks on the object's table (no contact, no mass): a red bar along the object
+        x axis and a green one along y, so that a camera sees the object's position and yaw."""
+        geoms = []
+        for (dx, dy), rgba in (((1, 0), "0.9 0.1 0.1 1"), ((0, 1), "0.1 0.8 0.2 1")):
+            centre = (0.045 * dx, 0.045 * dy, 0.0005)
+            half = (0.013 if dx else 0.004, 0.013 if dy else 0.004, 0.0005)
+            geoms.append(
+                f'<geom type="box" pos="{vec(centre)}" size="{vec(half)}" rgba="{rgba}" '
+                'contype="0" conaffinity="0" group="2" mass="0"/>'
+            )
+        return f'<body name="marks" {pose_attrs(self.object_base_pose)}>' + "".join(geoms) + "</body>"
 
     # -- task hooks ---------------------------------------------------------------------------
     def _draw_variation(self, u: float) -> None:
@@ -298,6 +363,111 @@ class InsertionEnv:
     def decision_dt(self) -> float:
         """Length of one decision step, s."""
         return self.params.control_ticks * self.model.opt.timestep
+
+    def planar_error(self, tcp_pose: np.ndarray) -> np.ndarray:
+        """Offset of a TCP pose from the true bottleneck, as the coarse-stage error ``(dx, dy, dyaw)``.
+
+        Parameters
+        ----------
+        tcp_pose : ndarray, shape (4, 4)
+            TCP pose in the world.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            ``dx, dy`` (m) in the object base frame and ``dyaw`` (rad) about its z axis, such that a
+            bottleneck with this error is ``object_base_pose @ [dx, dy, 0; rot_z(dyaw)] @ nominal``; the
+            pose's height and tilt off the nominal bottleneck are not part of it.
+        """
+        e = (
+            invert_pose(self.object_base_pose)
+            @ np.asarray(tcp_pose, float)
+            @ invert_pose(self._nominal_bottleneck)
+        )
+        return np.array([e[0, 3], e[1, 3], np.arctan2(e[1, 0], e[0, 0])])
+
+    def set_coarse_error(self, error: np.ndarray) -> None:
+        """Put the bottleneck (where the fine phase starts at ``reset``) at a coarse-stage error.
+
+        Parameters
+        ----------
+        error : ndarray, shape (3,)
+            ``dx, dy`` (m, object base frame) and ``dyaw`` (rad) of :meth:`planar_error`, e.g. where the
+            visual coarse stage stopped; it replaces the Gaussian draw.
+        """
+        err = np.asarray(error, dtype=float)
+        if err.shape != (3,) or not np.all(np.isfinite(err)):
+            raise ValueError(f"coarse error must be a finite (dx, dy, dyaw) vector, got {error!r}")
+        #: The bottleneck's coarse-stage error (dx, dy m; dyaw rad), see :meth:`planar_error`.
+        self.coarse_error = err
+        error_pose = make_pose([err[0], err[1], 0.0], rot_z(err[2]))
+        #: Bottleneck pose of the TCP in the world frame, shape (4, 4): where the fine phase starts.
+        self.bottleneck_pose = self.object_base_pose @ error_pose @ self._nominal_bottleneck
+        self._q_bottleneck = None
+
+    def place_arm(self, tcp_pose: np.ndarray) -> np.ndarray:
+        """Put the arm at rest with its TCP at a pose, kinematically (no dynamics, no time passes), e.g. to
+        take a camera view; ``reset`` afterwards restarts the dynamics at the bottleneck.
+
+        Parameters
+        ----------
+        tcp_pose : ndarray, shape (4, 4)
+            TCP pose in the world.
+
+        Returns
+        -------
+        ndarray, shape (7,)
+            The joint angles, rad (inverse kinematics from the bottleneck's, so the arm stays on its
+            branch).
+        """
+        if self._q_bottleneck is None:
+            self.reset()
+        t = np.asarray(tcp_pose, dtype=float)
+        q = solve_ik(self.model, self.data, t[:3, 3], t[:3, :3], self._q_bottleneck)
+        self.data.qpos[:7] = q
+        self.data.qvel[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        return q
+
+    def render(self) -> np.ndarray:
+        """The wrist camera's image of the current state.
+
+        Returns
+        -------
+        ndarray, shape (camera_size, camera_size, 3), uint8
+            RGB.
+
+        Raises
+        ------
+        netlfd.envs.camera.RenderingError
+            If offscreen rendering is not available (the message says what is missing).
+        """
+        if self._renderer is None:
+            n = self.params.camera_size
+            self._renderer = WristRenderer(self.model, WRIST_CAMERA, n, n)
+        return self._renderer.render(self.data)
+
+    def camera_intrinsics(self) -> np.ndarray:
+        """The wrist camera's pinhole matrix ``K``, shape (3, 3), pixels (:mod:`netlfd.envs.camera`)."""
+        p = self.params
+        return camera_intrinsics(p.camera_size, p.camera_size, p.camera_fovy_deg)
+
+    def camera_pose(self) -> np.ndarray:
+        """The wrist camera's current pose in the world, OpenCV axes (x right, y down, z ahead), (4, 4)."""
+        cam = self.model.camera(WRIST_CAMERA).id
+        t = make_pose(self.data.cam_xpos[cam].copy(), self.data.cam_xmat[cam].reshape(3, 3).copy())
+        return t @ OPENCV_FROM_MUJOCO
+
+    def tcp_pose(self) -> np.ndarray:
+        """The TCP's current pose in the world, shape (4, 4)."""
+        d = self.data
+        return make_pose(d.site_xpos[self._tcp].copy(), d.site_xmat[self._tcp].reshape(3, 3).copy())
+
+    def close(self) -> None:
+        """Free the renderer's OpenGL context (the world stays usable; rendering makes a new one)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def timed_out(self) -> bool:
         """Whether the trial's time limit has passed."""

@@ -16,7 +16,13 @@ def insertion(
     poses: int = typer.Option(20, help="Object poses per task, method and seed."),
     seed: int = typer.Option(0, help="First seed of demonstrations, models and poses."),
     seeds: int = typer.Option(1, help="Number of seeds: --seed, --seed + 1, ... (each its own demos)."),
-    coarse: str = typer.Option("gaussian", help="Coarse-stage bottleneck error model (gaussian: 1 mm)."),
+    coarse: str = typer.Option(
+        "gaussian",
+        help="Coarse stage: gaussian (a 1 mm bottleneck error) or vision (the self-supervised wrist-camera "
+        "network, needs pip install -e '.[vision]'; also runs every trial with the gaussian for comparison).",
+    ),
+    coarse_views: int = typer.Option(1000, help="vision: self-supervised views per task and seed."),
+    coarse_epochs: int = typer.Option(20, help="vision: training epochs of the bottleneck network."),
     out: Path = typer.Option(Path("results/insertion"), help="Results folder (resumable)."),
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
@@ -26,6 +32,7 @@ def insertion(
     quick: bool = typer.Option(False, help="Tiny run: first task only, 2 poses, 12 s trials."),
 ) -> None:
     """Run (or resume) the insertion study: oHMM-PA against GMM10, GMM49 and HSMM10 (Table I)."""
+    from netlfd.cli._errors import fail
     from netlfd.envs.tasks import TASKS
     from netlfd.studies.insertion import ALL_TASKS, InsertionStudyConfig, run_insertion_study
 
@@ -37,6 +44,8 @@ def insertion(
         seed=seed,
         seeds=seeds,
         coarse=coarse,
+        coarse_views=coarse_views,
+        coarse_epochs=coarse_epochs,
         methods=[m.strip() for m in methods.split(",")],
     )
     if quick:
@@ -44,6 +53,13 @@ def insertion(
         cfg.poses = min(poses, QUICK["poses"])
         cfg.time_limit_s = QUICK["time_limit_s"]
         cfg.hmm_iter = QUICK["hmm_iter"]
+    if coarse == "vision":
+        from netlfd.vision.network import require_torch
+
+        try:
+            require_torch()
+        except ImportError as err:  # the vision extra is missing: say how to install it, no traceback
+            fail(str(err))
     report = run_insertion_study(cfg, out, workers=workers, scheduler=scheduler)
     typer.echo(report.read_text())
     typer.echo(f"results written to {Path(out).resolve()}")

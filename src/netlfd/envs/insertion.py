@@ -240,8 +240,7 @@ class InsertionEnv:
         #: of the bottleneck shows the visual coarse stage.
         self.true_bottleneck_pose = self.object_base_pose @ self._nominal_bottleneck
         if p.coarse == "vision":
-            nominal_base = make_pose([p.object_xy[0], p.object_xy[1], p.table_height], np.eye(3))
-            err = self.planar_error(nominal_base @ self._nominal_bottleneck)
+            err = self.planar_error(self.coarse_start_pose())
         elif pose_seed is None:
             err = np.zeros(3)
         else:
@@ -385,6 +384,13 @@ class InsertionEnv:
             @ invert_pose(self._nominal_bottleneck)
         )
         return np.array([e[0, 3], e[1, 3], np.arctan2(e[1, 0], e[0, 0])])
+
+    def coarse_start_pose(self) -> np.ndarray:
+        """Where the visual coarse stage starts: the bottleneck of the object's nominal pose (``object_xy``,
+        yaw 0), TCP pose in the world, shape (4, 4)."""
+        p = self.params
+        base = make_pose([p.object_xy[0], p.object_xy[1], p.table_height], np.eye(3))
+        return base @ self._nominal_bottleneck
 
     def set_coarse_error(self, error: np.ndarray) -> None:
         """Put the bottleneck (where the fine phase starts at ``reset``) at a coarse-stage error.

@@ -103,8 +103,9 @@ class ViewSet:
         TCP pose, camera extrinsics (OpenCV axes) and the demonstrated bottleneck, in the world.
     intrinsics : ndarray, shape (3, 3)
     meta : dict
-        ``task``, ``pose_seeds`` (of the teaching worlds), ``seed``, ``ranges``, ``sim_time_s`` (simulated time the robot takes:
-        straight moves at its speed limits plus ``settle_s`` per view), ``wall_time_s`` (measured).
+        ``task``, ``pose_seeds`` (of the teaching worlds), ``seed``, ``ranges``, ``sim_time_s``
+        (simulated time the robot takes: straight moves at its speed limits plus ``settle_s`` per view),
+        ``wall_time_s`` (measured).
     """
 
     images: np.ndarray

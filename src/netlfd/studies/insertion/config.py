@@ -118,8 +118,16 @@ class InsertionStudyConfig:
         Baum-Welch iterations of the key-point HMM.
     time_limit_s : float or None
         Trial time limit; None keeps each task's own.
-    coarse : str
-        Coarse-stage model of the bottleneck error (:class:`netlfd.envs.InsertionParams`).
+    coarse : {"gaussian", "vision"}
+        Coarse-stage model of the bottleneck error (:class:`netlfd.envs.InsertionParams`). ``"vision"`` runs
+        the visual coarse stage (:mod:`netlfd.studies.insertion.coarse`; needs the ``vision`` extra) and,
+        for comparison on the same poses, every trial with the Gaussian error too.
+    coarse_worlds : int
+        Teaching worlds (object placements, one bottleneck demonstration each) of the visual coarse stage.
+    coarse_views : int
+        Self-supervised views per task and seed, spread evenly over the teaching worlds.
+    coarse_epochs : int
+        Training epochs of the bottleneck network.
     """
 
     tasks: list[str] = field(default_factory=lambda: list(ALL_TASKS))
@@ -134,11 +142,19 @@ class InsertionStudyConfig:
     hmm_iter: int = 20
     time_limit_s: float | None = None
     coarse: str = "gaussian"
+    coarse_worlds: int = 5
+    coarse_views: int = 1000
+    coarse_epochs: int = 20
 
     @property
     def seed_list(self) -> list[int]:
         """The study's demonstration seeds."""
         return [self.seed + k for k in range(self.seeds)]
+
+    @property
+    def coarse_models(self) -> tuple[str, ...]:
+        """The coarse models the trials run: ``coarse``, and the Gaussian beside the visual stage."""
+        return ("gaussian", "vision") if self.coarse == "vision" else (self.coarse,)
 
     def pose_seed_of(self, seed: int, pose: int) -> int:
         """World seed of evaluation pose ``pose`` under demonstration seed ``seed``."""
@@ -164,5 +180,13 @@ class InsertionStudyConfig:
         from netlfd.envs.insertion import COARSE_MODELS
 
         if self.coarse not in COARSE_MODELS:
-            hint = " (the visual coarse stage is not built yet)" if self.coarse == "vision" else ""
-            raise ValueError(f"unknown coarse model {self.coarse!r}{hint}; choose from {COARSE_MODELS}")
+            raise ValueError(f"unknown coarse model {self.coarse!r}; choose from {COARSE_MODELS}")
+        if self.coarse == "vision":
+            if min(self.coarse_worlds, self.coarse_views, self.coarse_epochs) < 1:
+                raise ValueError(
+                    "coarse_worlds, coarse_views and coarse_epochs must be at least 1, got "
+                    f"{self.coarse_worlds}, {self.coarse_views}, {self.coarse_epochs}"
+                )
+            from netlfd.vision.network import require_torch
+
+            require_torch()

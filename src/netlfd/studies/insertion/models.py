@@ -8,6 +8,7 @@ the report needs (``<task>_s<seed>.json``).
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -38,13 +39,16 @@ def load_or_record_demos(out: Path, task: str, n_demos: int, seed: int) -> list[
     if path.exists():
         with h5py.File(path, "r") as f:
             return [f["demos"][name][()] for name in sorted(f["demos"], key=int)]
+    start = time.perf_counter()
     demos = demonstrate(task, n_demos=n_demos, seed=seed)
+    wall = time.perf_counter() - start
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".h5.tmp")
     with h5py.File(tmp, "w") as f:
         f.attrs["task"] = task
         f.attrs["seed"] = seed
         f.attrs["rate_hz"] = 100.0
+        f.attrs["wall_time_s"] = wall
         f.attrs["channels"] = "x,y,z,r_x,r_y,r_z,F_x,F_y,F_z (m, rad, N; bottleneck frame)"
         group = f.create_group("demos")
         for m, d in enumerate(demos):
@@ -83,7 +87,9 @@ def prepare_models(
     Returns
     -------
     dict
-        Facts for the report: key-point states, samples per demonstration, :func:`keypoint_facts`.
+        Facts for the report: key-point states, samples per demonstration, :func:`keypoint_facts`, the
+        measured wall time of recording the demonstrations (``demo_wall_s``) and of fitting the key-point
+        HMM (``hmm_wall_s``).
     """
     from netlfd.online.keypoint_hmm import KeyPointHMM
 
@@ -95,10 +101,17 @@ def prepare_models(
         return json.loads(info_path.read_text())
     bases = {base_method(m) for m in cfg.methods}
     info: dict = {"task": task, "seed": seed, "demo_lengths": [len(d) for d in demos]}
+    demo_file = Path(out) / "demos" / f"{stem}.h5"
+    info["demo_wall_s"] = np.nan
+    if demo_file.exists():
+        with h5py.File(demo_file, "r") as f:
+            info["demo_wall_s"] = float(f.attrs.get("wall_time_s", np.nan))
     if bases & {"ohmm-pa", "ohmm-pa-exact"}:
+        start = time.perf_counter()
         khmm = KeyPointHMM(
             angle_deg=cfg.angle_deg, min_distance=cfg.min_distance, n_iter=cfg.hmm_iter, random_state=seed
         ).fit(demos)
+        info["hmm_wall_s"] = time.perf_counter() - start
         kp = khmm.keypoints_
         np.savez(
             models / f"{stem}_ohmm.npz",

@@ -172,7 +172,7 @@ def _failures(rows, progress, tasks, methods) -> list[str]:
 
 
 def _key(r: dict) -> tuple:
-    return (r["task"], r["method"], r["seed"], r["pose"])
+    return (r["task"], r["method"], r["seed"], r["pose"], r["coarse"])
 
 
 def _span(infos: list[dict], i0: int, i1: int, gain: float) -> str:
@@ -202,6 +202,119 @@ def _states(infos: dict, tasks, seeds) -> list[str]:
     return lines
 
 
+def _coarse_errors(trials: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """Position (mm) and |yaw| (deg) errors of the bottleneck, one per world (task, seed, pose): every
+    method's trial at a pose runs the same deterministic coarse stage, so each pose counts once."""
+    per_pose = {(t["task"], t["seed"], t["pose"]): t["coarse_error"] for t in trials}
+    e = np.array(list(per_pose.values())).reshape(-1, 3)
+    return 1e3 * np.hypot(e[:, 0], e[:, 1]), np.rad2deg(np.abs(e[:, 2]))
+
+
+def _stat(values: np.ndarray) -> str:
+    return f"{np.mean(values):.2f} / {np.percentile(values, 95):.2f}" if len(values) else "-"
+
+
+def _coarse_section(
+    cfg: InsertionStudyConfig, rows: list[dict], infos: dict, trials: list[dict]
+) -> list[str]:
+    """The visual coarse stage: its bottleneck error, success with it and with the Gaussian, teaching time."""
+    lines = [
+        "## Coarse stage: visual (self-supervised) against the Gaussian error",
+        "",
+        "| task | poses | position error, vision (mm, mean / p95) | yaw error, vision (deg, mean / p95) "
+        "| position error, gaussian (mm) | yaw error, gaussian (deg) | moves (mean) | converged | "
+        "coarse time (s, simulated / wall) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    gauss = [
+        {"task": r["task"], "seed": r["seed"], "pose": r["pose"],
+         "coarse_error": [r["coarse_dx_mm"] / 1e3, r["coarse_dy_mm"] / 1e3, np.deg2rad(r["coarse_dyaw_deg"])]}
+        for r in rows if r["coarse"] == "gaussian"
+    ]  # fmt: skip
+    for task in cfg.tasks:
+        mine = [t for t in trials if t["task"] == task]
+        if not mine:
+            continue
+        pos, yaw = _coarse_errors(mine)
+        gpos, gyaw = _coarse_errors([g for g in gauss if g["task"] == task])
+        moves, converged, sim, wall = (
+            np.mean([t[k] for t in mine])
+            for k in ("coarse_moves", "coarse_converged", "coarse_sim_s", "coarse_wall_s")
+        )
+        lines.append(
+            f"| {task} | {len(pos)} | {_stat(pos)} | {_stat(yaw)} | {_stat(gpos)} | {_stat(gyaw)} | "
+            f"{moves:.1f} | {100 * converged:.0f} % | {sim:.2f} / {wall:.2f} |"
+        )
+    lines += [
+        "",
+        "Errors of the bottleneck where the fine phase starts, relative to the object (position: in the "
+        "table plane; per pose, over seeds). The visual stage starts at the bottleneck of the object's "
+        "nominal pose (up to 40 mm and 15 deg away) and servoes until two successive estimates agree within "
+        "1 mm and 1 deg (at most 8 images); gaussian: the documented 1 mm / 1 deg draw.",
+        "",
+        "### Success with and without the visual stage",
+        "",
+        "| task | method | vision | gaussian |",
+        "|---|---|---|---|",
+    ]
+    for task in cfg.tasks:
+        for method in cfg.methods:
+            cells = []
+            for coarse in ("vision", "gaussian"):
+                hits = [
+                    r["success"]
+                    for r in rows
+                    if (r["task"], r["method"], r["coarse"]) == (task, method, coarse)
+                ]
+                cells.append(f"{100 * np.mean(hits):.0f} % ({sum(hits)}/{len(hits)})" if hits else "-")
+            if cells != ["-", "-"]:
+                lines.append(f"| {task} | {method} | {cells[0]} | {cells[1]} |")
+    lines += ["", *_teaching(cfg, infos)]
+    return lines
+
+
+def _teaching(cfg: InsertionStudyConfig, infos: dict) -> list[str]:
+    """Teaching time as the paper counts it, per task (mean over seeds)."""
+    lines = [
+        "### Teaching time (per task, mean over seeds)",
+        "",
+        "| task | bottleneck demos (sim s) | self-supervised views (sim / wall s) | network training (s) "
+        f"| {cfg.n_demos} fine demos (sim / wall s) | HMM training (s) | total (sim / wall min) "
+        "| render + placement per view (ms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for task in cfg.tasks:
+        mine = [infos[(task, s)] for s in cfg.seed_list if "coarse" in infos.get((task, s), {})]
+        if not mine:
+            continue
+
+        def mean(key, mine=mine):
+            return float(np.mean([i["coarse"][key] for i in mine]))
+
+        demos_sim = float(np.mean([sum(i["demo_lengths"]) / 100.0 for i in mine]))
+        demos_wall = float(np.mean([i.get("demo_wall_s", np.nan) for i in mine]))
+        hmm = float(np.mean([i.get("hmm_wall_s", np.nan) for i in mine]))
+        sim = mean("demo_sim_s") + mean("views_sim_s") + mean("train_wall_s") + demos_sim + hmm
+        wall = mean("views_wall_s") + mean("train_wall_s") + demos_wall + hmm
+        lines.append(
+            f"| {task} | {mean('demo_sim_s'):.1f} | {mean('views_sim_s'):.0f} / {mean('views_wall_s'):.1f} | "
+            f"{mean('train_wall_s'):.0f} | {demos_sim:.0f} / {demos_wall:.0f} | {hmm:.1f} | "
+            f"{sim / 60:.1f} / {wall / 60:.1f} | {mean('render_ms'):.1f} |"
+        )
+    lines += [
+        "",
+        f"Bottleneck demos: one per teaching world ({cfg.coarse_worlds}), a straight move from the coarse "
+        "start at the robot's speed limits (0.1 m/s, 1.5 rad/s). Views: "
+        f"{cfg.coarse_views} over those worlds; simulated time = straight moves between views at the speed "
+        "limits + 0.2 s settling per view; wall time = arm placement (inverse kinematics) and rendering, "
+        "measured. Network training and HMM training: measured wall time, which is also the robot's. Fine "
+        "demos: simulated = the recorded demonstrations' length (100 Hz), wall = measured recording time. "
+        "The paper reports 20-30 min of teaching in all.",
+        "",
+    ]
+    return lines
+
+
 def write_report(
     out: Path,
     cfg: InsertionStudyConfig,
@@ -209,6 +322,7 @@ def write_report(
     infos: dict,
     figures: list[Path],
     progress: dict,
+    coarse_trials: list[dict] | None = None,
 ) -> Path:
     """Write ``report.md``.
 
@@ -222,9 +336,14 @@ def write_report(
         (task, seed) -> facts of :func:`~netlfd.studies.insertion.models.prepare_models`.
     figures : list of Path
     progress : dict
-        (task, method, seed, pose) -> the world's progress measures at the stop.
+        (task, method, seed, pose, coarse) -> the world's progress measures at the stop.
+    coarse_trials : list of dict, optional
+        Unit and result of each trial with the visual coarse stage (its ``coarse_*`` facts).
     """
     seeds = cfg.seed_list
+    every = rows
+    # The main tables show the chosen coarse model; the coarse-stage section compares the two.
+    rows = [r for r in every if r["coarse"] == cfg.coarse]
     paper = [m for m in cfg.methods if m not in ABLATION_METHODS]
     ablation = [m for m in cfg.methods if m in ABLATION_METHODS]
     lines = [
@@ -283,6 +402,10 @@ def write_report(
         f"Settings: theta = {cfg.angle_deg} deg, Delta_min = {cfg.min_distance}; Baum-Welch {cfg.hmm_iter} "
         "iterations.",
         "",
+    ]
+    if cfg.coarse == "vision":
+        lines += _coarse_section(cfg, every, infos, coarse_trials or [])
+    lines += [
         "## Figures",
         "",
         *[f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in figures],

@@ -14,6 +14,7 @@ from dataclasses import asdict
 from functools import partial
 from pathlib import Path
 
+import numpy as np
 from joblib import Parallel, delayed
 
 from netlfd.studies.insertion.config import InsertionStudyConfig, is_run
@@ -25,7 +26,8 @@ from netlfd.studies.runner import prepare_folder, run_units
 __all__ = ["RESULT_COLUMNS", "plan_units", "run_insertion_study"]
 
 RESULT_COLUMNS = (
-    "task", "method", "seed", "pose", "pose_seed", "success", "stop", "false_done", "duration_s", "retries"
+    "task", "method", "seed", "pose", "pose_seed", "coarse", "success", "stop", "false_done", "duration_s",
+    "retries", "coarse_dx_mm", "coarse_dy_mm", "coarse_dyaw_deg",
 )  # fmt: skip
 
 
@@ -39,8 +41,9 @@ def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
             "pose": pose,
             "pose_seed": cfg.pose_seed_of(seed, pose),
             "time_limit_s": cfg.time_limit_s,
-            "coarse": cfg.coarse,
+            "coarse": coarse,
         }
+        for coarse in cfg.coarse_models
         for seed in cfg.seed_list
         for task in cfg.tasks
         for method in cfg.methods
@@ -52,7 +55,12 @@ def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
 def _prepare(out: Path, task: str, seed: int, cfg: InsertionStudyConfig) -> tuple[list, dict]:
     """One task and seed's demonstrations and models (a joblib job: seeds and tasks are independent)."""
     demos = load_or_record_demos(out, task, cfg.n_demos, seed)
-    return demos, prepare_models(out, task, seed, demos, cfg)
+    info = prepare_models(out, task, seed, demos, cfg)
+    if cfg.coarse == "vision":
+        from netlfd.studies.insertion.coarse import prepare_coarse_stage
+
+        info = info | {"coarse": prepare_coarse_stage(out, task, seed, cfg)}
+    return demos, info
 
 
 def _figures(out: Path, cfg: InsertionStudyConfig, demos: dict, records: list[dict]) -> list[Path]:
@@ -110,9 +118,10 @@ def run_insertion_study(
         progress=progress,
     )
     rows = [
-        {k: r["unit"][k] for k in ("task", "method", "seed", "pose", "pose_seed")}
+        {k: r["unit"][k] for k in ("task", "method", "seed", "pose", "pose_seed", "coarse")}
         | {k: r["result"][k] for k in ("success", "stop", "false_done", "retries")}
         | {"duration_s": round(r["result"]["duration_s"], 3)}
+        | _coarse_columns(r["result"]["coarse_error"])
         for r in records
     ]
     with open(out / "results.csv", "w", newline="") as fh:
@@ -120,9 +129,24 @@ def run_insertion_study(
         writer.writeheader()
         writer.writerows(rows)
     finals = {
-        (r["unit"]["task"], r["unit"]["method"], r["unit"]["seed"], r["unit"]["pose"]): r["result"][
-            "progress"
-        ]
+        (
+            r["unit"]["task"],
+            r["unit"]["method"],
+            r["unit"]["seed"],
+            r["unit"]["pose"],
+            r["unit"]["coarse"],
+        ): r["result"]["progress"]
         for r in records
     }
-    return write_report(out, cfg, rows, infos, _figures(out, cfg, demos, records), finals)
+    main = [r for r in records if r["unit"]["coarse"] == cfg.coarse]
+    coarse = [r["unit"] | r["result"] for r in records if r["unit"]["coarse"] == "vision"]
+    return write_report(out, cfg, rows, infos, _figures(out, cfg, demos, main), finals, coarse)
+
+
+def _coarse_columns(error: list[float]) -> dict:
+    """A trial's coarse-stage error (dx, dy m; dyaw rad) in the results table's units (mm, deg)."""
+    return {
+        "coarse_dx_mm": round(1e3 * error[0], 4),
+        "coarse_dy_mm": round(1e3 * error[1], 4),
+        "coarse_dyaw_deg": round(float(np.rad2deg(error[2])), 4),
+    }

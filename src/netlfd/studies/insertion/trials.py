@@ -108,12 +108,20 @@ def run_trial(unit: dict, out: str) -> dict:
     -------
     dict
         ``success`` (0/1, the world's verdict when the robot stopped), ``stop`` ("done", "end" or
-        "timeout"), ``false_done``, ``duration_s``, ``retries``, ``decisions``, the world's ``progress``
-        and, for oHMM-PA, its decision ``trace``.
+        "timeout"), ``false_done``, ``duration_s`` (of the fine phase), ``retries``, ``decisions``, the
+        world's ``progress``, for oHMM-PA its decision ``trace``, and the bottleneck's ``coarse_error``
+        [dx m, dy m, dyaw rad] (the Gaussian draw, or where the visual coarse stage stopped, with its
+        ``coarse_*`` facts of :func:`~netlfd.studies.insertion.coarse.run_visual_coarse_stage`).
     """
     out = Path(out)
     task, method, seed = unit["task"], unit["method"], unit["seed"]
     env = _make_env(unit)
+    if unit.get("coarse") == "vision":
+        from netlfd.studies.insertion.coarse import run_visual_coarse_stage
+
+        coarse = run_visual_coarse_stage(env, str(out), task, seed)
+    else:
+        coarse = {"coarse_error": env.coarse_error.tolist()}
     base = base_method(method)
     if base in ("ohmm-pa", "ohmm-pa-exact"):
         model = load_keypoint_model(out, task, seed)
@@ -128,5 +136,6 @@ def run_trial(unit: dict, out: str) -> dict:
         false_done=int(result["stop"] == "done" and not success),
         duration_s=float(env.time),
         progress={k: float(v) for k, v in env.progress().items()},
+        **coarse,
     )
     return result

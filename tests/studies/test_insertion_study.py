@@ -85,8 +85,10 @@ def test_unknown_task_method_or_coarse_model_is_refused(tmp_path):
         run_insertion_study(tiny(tasks=["peg"]), tmp_path / "a", workers=1)
     with pytest.raises(ValueError, match="unknown method"):
         run_insertion_study(tiny(methods=["dmp"]), tmp_path / "b", workers=1)
-    with pytest.raises(ValueError, match="not built yet"):
-        run_insertion_study(tiny(coarse="vision"), tmp_path / "c", workers=1)
+    with pytest.raises(ValueError, match="unknown coarse model"):
+        run_insertion_study(tiny(coarse="lidar"), tmp_path / "c", workers=1)
+    with pytest.raises(ValueError, match="coarse_views"):
+        run_insertion_study(tiny(coarse="vision", coarse_views=0), tmp_path / "d", workers=1)
 
 
 def test_cli_default_methods_are_the_studys():
@@ -121,3 +123,48 @@ def test_cli_tiny_study_in_suite(tmp_path):
         app, ["study", "insertion", "--quick", "--task", "gear", "--poses", "3", "--out", str(out)]
     )
     assert again.exit_code == 2 and "different configuration" in again.output
+
+
+def test_cli_tiny_study_with_the_visual_coarse_stage(tmp_path):
+    pytest.importorskip("torch")
+    out = tmp_path / "vision"
+    result = CliRunner().invoke(
+        app,
+        [
+            "study",
+            "insertion",
+            "--quick",
+            "--task",
+            "gear",
+            "--poses",
+            "1",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+        ]
+        + ["--methods", "ohmm-pa", "--coarse", "vision", "--coarse-views", "40", "--coarse-epochs", "1"],
+    )
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    # The same pose with the visual stage and, for comparison, with the Gaussian error.
+    assert sorted(r["coarse"] for r in rows) == ["gaussian", "vision"]
+    assert len({r["pose_seed"] for r in rows}) == 1
+    for r in rows:
+        assert np.isfinite([float(r[k]) for k in ("coarse_dx_mm", "coarse_dy_mm", "coarse_dyaw_deg")]).all()
+    for name in ("gear_s0.h5", "gear_s0_net.pt", "gear_s0.json"):
+        assert (out / "vision" / name).stat().st_size > 100
+    report = (out / "report.md").read_text()
+    for title in ("Coarse stage: visual", "Success with and without the visual stage", "Teaching time"):
+        assert title in report
+    assert "| gear | ohmm-pa | " in report.split("Success with and without")[1]
+
+
+def test_cli_vision_without_torch_says_how_to_install_it(tmp_path, monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "torch", None)
+    result = CliRunner().invoke(
+        app, ["study", "insertion", "--quick", "--coarse", "vision", "--out", str(tmp_path / "x")]
+    )
+    assert result.exit_code == 2
+    assert "pip install -e '.[vision]'" in result.output and "torch==2.13.0" in result.output
+    assert not (tmp_path / "x").exists()

@@ -53,4 +53,6 @@ def test_the_visual_coarse_stage_sits_between_the_worlds_and_the_studies():
     uses = _imports()
     assert "vision" in uses.get("studies", set())
     assert uses.get("vision", set()) <= {"envs", "data"}
-    assert not any("vision" in uses.get(pkg, set()) for pkg in ("envs", "models", "control", "online", "data"))
+    assert not any(
+        "vision" in uses.get(pkg, set()) for pkg in ("envs", "models", "control", "online", "data")
+    )

@@ -31,7 +31,8 @@ parameter dataclass extending :class:`InsertionParams`:
     pushing in is +z and the contact force of a blocked push is -z).
 Wrist camera and coarse stage: ``render()`` (the ``"wrist"`` camera, RGB uint8, ``camera_size`` square,
     offscreen through EGL: ``import netlfd`` sets ``MUJOCO_GL=egl``;
-    :class:`netlfd.envs.camera.RenderingError` says what is missing when it cannot work), ``camera_intrinsics()``, ``camera_pose()`` (OpenCV axes),
+    :class:`netlfd.envs.camera.RenderingError` says what is missing when it cannot work),
+    ``camera_intrinsics()``, ``camera_pose()`` (OpenCV axes),
     ``tcp_pose()``, ``place_arm(tcp_pose)`` (kinematic), ``true_bottleneck_pose``, ``coarse_start_pose()``,
     ``planar_error(tcp_pose)`` and ``set_coarse_error(error)`` (where the visual coarse stage of
     :mod:`netlfd.vision` stopped; ``InsertionParams.coarse = "vision"`` starts the arm at the coarse start).

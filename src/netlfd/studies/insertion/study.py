@@ -3,7 +3,9 @@
 For each seed and task: five scripted kinesthetic demonstrations (recorded once, kept in ``<out>/demos``),
 the models trained on them (``<out>/models``), then one work unit per method and object pose, run by
 :func:`netlfd.studies.runner.run_units` (joblib or Dask, checkpointed, resumable). ``results.csv`` has one
-row per trial; ``report.md`` the tables.
+row per trial; ``report.md`` the tables. With ``coarse = "vision"`` each task and seed also collects its
+teaching views and trains its bottleneck network (``<out>/vision``), and every trial runs twice, after the
+visual coarse stage and with the Gaussian error, on the same poses.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""``report.md`` of the insertion study: Table I over seeds x poses, ablation, stops, failures, states and, with
-the visual coarse stage, its bottleneck error, success with and without it and the teaching time."""
+"""``report.md`` of the insertion study: Table I over seeds x poses, ablation, stops, failures, states and,
+with the visual coarse stage, its bottleneck error, success with and without it and the teaching time."""
 
 from __future__ import annotations
 

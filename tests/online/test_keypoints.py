@@ -23,10 +23,15 @@ def polyline(vertices, n_per_segment=10):
     return np.asarray(out)
 
 
-def brute_force_candidates(x, angle_deg):
-    """Angle test by an explicit loop over samples and variable pairs with atan2."""
+def brute_force_candidates(x, angle_deg, ties=False):
+    """Angle test by an explicit loop over samples and variable pairs with atan2.
+
+    With ``ties``, also the samples whose angle equals the threshold to within 1e-6 deg in some pair
+    (rounding decides those in any implementation, the reference's included).
+    """
     T, D = x.shape
     out = np.zeros(T, dtype=bool)
+    tie = np.zeros(T, dtype=bool)
     for t in range(1, T - 1):
         for u in range(D):
             for v in range(D):
@@ -37,9 +42,11 @@ def brute_force_candidates(x, angle_deg):
                 if math.hypot(*a) <= 1e-12 or math.hypot(*b) <= 1e-12:
                     continue
                 ang = abs(math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
-                if math.degrees(ang) > angle_deg + 1e-9:
+                if abs(math.degrees(ang) - angle_deg) <= 1e-6:
+                    tie[t] = True
+                elif math.degrees(ang) > angle_deg:
                     out[t] = True
-    return out
+    return (out, tie & ~out) if ties else out
 
 
 def test_corners_of_axis_aligned_polylines_are_the_exact_key_point_set():
@@ -82,7 +89,16 @@ def test_a_corner_seen_in_only_one_variable_pair_is_found():
 @settings(max_examples=60, deadline=None)
 @given(arrays(np.float64, st.tuples(st.integers(3, 12), st.integers(2, 4)), elements=st.floats(-1, 1)))
 def test_angle_test_matches_a_brute_force_loop(x):
-    np.testing.assert_array_equal(angle_candidates(x, 45.0), brute_force_candidates(x, 45.0))
+    expected, tie = brute_force_candidates(x, 45.0, ties=True)
+    got = angle_candidates(x, 45.0)
+    np.testing.assert_array_equal(got[~tie], expected[~tie])
+
+
+def test_an_exact_threshold_angle_is_a_tie_either_answer_may_take():
+    # the case hypothesis found: a 45 deg turn in the (0, 1) projection, decided by rounding
+    x = np.array([[-1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
+    expected, tie = brute_force_candidates(x, 45.0, ties=True)
+    assert tie[1] and not expected[1]
 
 
 def test_distance_rule_keeps_a_candidate_only_far_from_all_kept_points():

@@ -132,3 +132,18 @@ def test_the_command_refuses_a_bad_seed(tmp_path):
 def test_config_refuses_unknown_method():
     with pytest.raises(ValueError, match="unknown method"):
         RubberBandStudyConfig(methods=["oracle"]).check()
+
+
+def test_a_demonstrations_own_attractor_replayed_succeeds_and_a_shifted_one_does_not(clean_data):
+    from dataclasses import replace as dreplace
+
+    from netlfd.studies.rubber_band.units import replay_success
+
+    for d, c in zip(clean_data, training_configurations(), strict=True):
+        assert replay_success(BASE.configured(c), d), c.name
+    # 4 mm away from the anchor: the hook passes outside the band's capture zone
+    d, c = clean_data[0], training_configurations()[0]
+    task = BASE.configured(c)
+    away = np.array([*np.subtract(task.start, task.anchor), 0.0])
+    shifted = dreplace(d, attractor=d.attractor + 0.004 * away / np.linalg.norm(away))
+    assert not replay_success(task, shifted)

@@ -41,7 +41,9 @@ def analyse(records: list[dict], rows: list[dict]) -> dict:
         delayed methods present, or None with fewer than 2 participants), ``tukey`` (pairs), ``repeats``
         (per condition: attempts per configuration, demonstrations needing a repeat, configurations left
         undemonstrated), ``observer`` (RMS error of the force estimate, N), ``failures`` (method -> reason ->
-        count), ``n_states`` (condition -> chosen numbers of states).
+        count), ``n_states`` (condition -> chosen numbers of states), ``replay`` (condition -> successes of
+        the demonstrations' own attractors replayed), ``training`` (method -> mean success on the training
+        configurations, %).
     """
     from netlfd.studies.stats import one_way_anova, tukey_hsd
 
@@ -97,6 +99,14 @@ def analyse(records: list[dict], rows: list[dict]) -> dict:
             if not r["success"]:
                 f = failures.setdefault(r["method"], {})
                 f[r["reason"]] = f.get(r["reason"], 0) + 1
+    replay: dict[str, list[int]] = {}
+    training: dict[str, list[float]] = {}
+    for rec in records:
+        for d in rec["result"]["demos"]:
+            if d["demonstrated"] and "replay_success" in d:
+                replay.setdefault(d["condition"], []).append(int(d["replay_success"]))
+        for m, ok in rec["result"].get("training_success", {}).items():
+            training.setdefault(m, []).append(100.0 * float(np.mean(ok)))
     n_states: dict[str, list[int]] = {}
     for rec in records:
         for c, k in rec["result"]["n_states"].items():
@@ -115,4 +125,6 @@ def analyse(records: list[dict], rows: list[dict]) -> dict:
         },
         "failures": failures,
         "n_states": n_states,
+        "replay": {c: {"success": int(sum(v)), "n": len(v)} for c, v in replay.items()},
+        "training": {m: float(np.mean(v)) for m, v in training.items()},
     }

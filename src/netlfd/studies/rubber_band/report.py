@@ -104,6 +104,18 @@ def write_report(out: Path, cfg: RubberBandStudyConfig, analysis: dict, figures:
     lines += ["", "Numbers of TP-HSMM states (BIC over " + ", ".join(map(str, cfg.n_states)) + "):", ""]
     for c, ks in analysis["n_states"].items():
         lines.append(f"- {c}: " + ", ".join(map(str, ks)))
+    lines += ["", "## Where success is lost", ""]
+    for c, r in analysis.get("replay", {}).items():
+        lines.append(
+            f"- {c}: {r['success']} of {r['n']} demonstrations succeed when their own Eq. 12 attractor is "
+            "replayed through Eq. 13 with the coupling they were recorded with (the data allow the task)."
+        )
+    if analysis.get("training"):
+        lines.append(
+            "- Reproduced without noise on the four training configurations (those it was shown): "
+            + ", ".join(f"{METHOD_TITLES[m]} {v:.1f} %" for m, v in analysis["training"].items())
+            + "."
+        )
     lines += ["", "## Why reproductions failed", "", "| method | reason | rows |", "|---|---|---|"]
     for m in METHODS:
         for reason, n in sorted(analysis["failures"].get(m, {}).items(), key=lambda kv: -kv[1]):

@@ -72,8 +72,9 @@ def run_unit(unit: dict, out: str, config: dict) -> dict:
     -------
     dict
         ``rows`` (participant, method, condition, trial, success, reason), ``demos`` (per condition and
-        training configuration: attempts, demonstrated, observer RMSE), ``n_states`` and ``bic`` per
-        condition, ``fallback_states`` per method.
+        training configuration: attempts, demonstrated, observer RMSE, whether its own attractor replayed
+        succeeds), ``n_states`` and ``bic`` per condition, ``fallback_states`` per method,
+        ``training_success`` (method -> success on each training configuration, without noise).
     """
     from threadpoolctl import threadpool_limits
 
@@ -109,7 +110,9 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
             info.update({f"observer_{k}_n": v for k, v in observer_error(rec).items()})
             info["duration_s"] = float(rec.duration)
             frames = base.configured(configs[res.config]).frames()
-            data[condition].append(attractor_data(rec, force, frames, cfg.rate_hz))
+            demo_data = attractor_data(rec, force, frames, cfg.rate_hz)
+            data[condition].append(demo_data)
+            info["replay_success"] = replay_success(base.configured(configs[res.config]), demo_data)
             recordings[condition].append(rec)
             if p == cfg.example_participant:
                 step = int(round(1.0 / (rec.dt * _STORE_HZ)))
@@ -123,7 +126,7 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
     weights = {}
     if "time_varying" in recordings and recordings["time_varying"]:
         weights = block_weights(recordings["time_varying"], cfg.rate_hz, cfg.block_s)
-    rows, fallback, used = [], {}, {}
+    rows, fallback, used, training = [], {}, {}, {}
     for method in cfg.methods:
         condition = CONDITION_OF[method]
         skill = None
@@ -132,6 +135,11 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
             skill = fit_skill(data[condition], w, n_states[condition], cfg, random_state=cfg.seed)
             fallback[method] = skill.fallback_states
             used[method] = int(skill.model.n_states)
+        if skill is not None:  # diagnostic: the skill on the configurations it was shown (no noise)
+            training[method] = [
+                bool(reproduce(skill, base.configured(t), None, cfg.hold_s, cfg.state_sequence)[0].success)
+                for t in training_configurations()
+            ]
         for c, config in enumerate(novel):
             task = base.configured(config)
             for trial in range(cfg.trials):
@@ -169,7 +177,18 @@ def _run_unit(p: int, out: Path, cfg: RubberBandStudyConfig) -> dict:
         "n_states_used": used,
         "bic": bic,
         "fallback_states": fallback,
+        "training_success": training,
     }
+
+
+def replay_success(task, data) -> bool:
+    """Whether a demonstration's own Eq. 12 attractor, replayed through Eq. 13 with the coupling it was
+    recorded with, succeeds by the world's rules (a diagnostic: it separates what the data allows from
+    what the model generalises)."""
+    t = data.ticks * 1e-3
+    fine = np.arange(int(round(t[-1] * 1e3)) + 1) * 1e-3
+    y = np.column_stack([np.interp(fine, t, data.attractor[:, j]) for j in range(3)])
+    return bool(task.execute(y, np.eye(3) * data.stiffness, np.eye(3) * data.command_damping).success)
 
 
 def trajectory_path(out: Path, participant: int) -> Path:

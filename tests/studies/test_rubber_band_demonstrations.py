@@ -14,17 +14,7 @@ from netlfd.studies.rubber_band.demonstrations import (
 )
 from netlfd.teleop.operator import Participant
 
-CLEAN = replace(
-    Participant(),
-    sigma_plan=0.0,
-    sigma_force=0.0,
-    calibration_sd=0.0,
-    weber=0.0,
-    remnant_ratio=0.0,
-    sigma_sdn=0.0,
-    sigma_ind=0.0,
-    lag_perception_sd=0.0,
-)
+CLEAN = Participant.noise_free()
 TASK = RubberBandTask().configured(training_configurations()[1])
 
 

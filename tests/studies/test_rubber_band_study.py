@@ -15,17 +15,7 @@ from netlfd.teleop import Participant, simulate
 
 BASE = RubberBandTask()
 #: A participant without any noise source: perception, plan, force memory, execution, remnant.
-CLEAN = Participant(
-    sigma_plan=0.0,
-    sigma_force=0.0,
-    calibration_sd=0.0,
-    lag_perception_sd=0.0,
-    weber=0.0,
-    remnant_ratio=0.0,
-    sigma_sdn=0.0,
-    sigma_ind=0.0,
-    tremor_rms=0.0,
-)
+CLEAN = Participant.noise_free()
 CFG = RubberBandStudyConfig(n_states=[20])
 
 

@@ -39,38 +39,22 @@ def test_environment_vectors_are_checked_by_kind():
         TeleopTask(t.outline, t.force, np.r_[7.0, t.environment[1:]], t.start)
 
 
-CLEAN = dict(
-    sigma_plan=0.0,
-    sigma_force=0.0,
-    calibration_sd=0.0,
-    weber=0.0,
-    remnant_ratio=0.0,
-    sigma_sdn=0.0,
-    sigma_ind=0.0,
-    lag_perception_sd=0.0,
-)
-
-
 @pytest.mark.parametrize("config", training_configurations(), ids=lambda c: c.name)
 def test_a_noise_free_operator_places_the_band_on_every_training_configuration_without_delay(config):
-    from dataclasses import replace
-
     from netlfd.envs.rubber_band import outcome
     from netlfd.teleop.operator import Participant
 
     task = RubberBandTask().configured(config)
-    rec = simulate(task.teleop_task(), replace(Participant(), **CLEAN), 0.0, seed=0)
+    rec = simulate(task.teleop_task(), Participant.noise_free(), 0.0, seed=0)
     assert rec.meta["success"] and rec.meta["completed"]
     assert outcome(task.replay(rec["x_f"])[1])[0]  # the world's replay agrees with the loop
 
 
 def test_the_operator_pushes_against_the_pull_it_expects():
     """Without the expected band force in its plan, the band yanks the tip toward the anchor."""
-    from dataclasses import replace
-
     from netlfd.teleop.operator import Participant
 
-    clean = replace(Participant(), **CLEAN)
+    clean = Participant.noise_free()
     t = TASK.teleop_task()
     naive = TeleopTask(
         t.outline,

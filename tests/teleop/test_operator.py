@@ -118,3 +118,16 @@ def test_cocontraction_answers_perceived_oscillation_only():
     # PCs off at 30 ms: the P-Fc loop oscillates at 3-8 Hz and the operator stiffens its arm
     shaky = simulate(LETTER, Participant(), 0.03, seed=0, passivity=PassivityConfig(mode="off"))
     assert shaky["cocontraction"].max() == pytest.approx(Participant().cocontraction_gain)
+
+
+def test_a_noise_free_operator_does_the_same_whatever_its_seed():
+    from netlfd.envs.writing import WritingTask
+    from netlfd.teleop import simulate
+    from netlfd.teleop.operator import Participant
+
+    p = Participant.noise_free(t_plan=5.0)
+    assert p.t_plan == 5.0 and p.tau_v == Participant().tau_v and p.weber == 0.0
+    a, b = (simulate(WritingTask(), p, 0.1, seed=s, max_duration=20.0) for s in (1, 2))
+    np.testing.assert_array_equal(a["x_f"], b["x_f"])
+    noisy = simulate(WritingTask(), Participant(t_plan=5.0), 0.1, seed=1, max_duration=20.0)
+    assert not np.array_equal(noisy["x_f"][: len(a["x_f"])], a["x_f"][: len(noisy["x_f"])])

@@ -153,12 +153,7 @@ def plot_testbed(
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="lower right", ncol=2)
     side.set_title("side view (distance from the anchor)")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return _save(fig, path, 120)
 
 
 def plot_paths(
@@ -211,12 +206,7 @@ def plot_paths(
     axes[0][0].set_ylabel("y (cm)")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path, 110)
 
 
 def plot_success_boxes(rates: dict[str, list[float]], path: str | Path) -> Path:
@@ -241,9 +231,14 @@ def plot_success_boxes(rates: dict[str, list[float]], path: str | Path) -> Path:
     ax.set_ylim(-5, 105)
     ax.grid(axis="y", alpha=0.3)
     ax.set_title("reproduction success on the novel configurations")
+    return _save(fig, path, 120)
+
+
+def _save(fig, path: str | Path, dpi: int) -> Path:
+    """Lay out, write (creating the folder) and close a figure; returns its path."""
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
+    fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out

@@ -223,6 +223,24 @@ class Participant:
             raise ValueError(f"Participant: e_stop ({self.e_stop}) must exceed e_th ({self.e_th})")
 
     @classmethod
+    def noise_free(cls, **overrides: float) -> Participant:
+        """The default operator without noise or memory errors: an exact plan and force memory, exact
+        calibration and lag perception, no Weber, remnant, execution noise or tremor (its delays, pace,
+        move-and-wait and force loop stay); ``overrides`` set other fields."""
+        quiet = dict(
+            sigma_plan=0.0,
+            sigma_force=0.0,
+            calibration_sd=0.0,
+            lag_perception_sd=0.0,
+            weber=0.0,
+            remnant_ratio=0.0,
+            sigma_sdn=0.0,
+            sigma_ind=0.0,
+            tremor_rms=0.0,
+        )
+        return replace(cls(), **{**quiet, **overrides})
+
+    @classmethod
     def sample(
         cls, index: int, population_seed: int = 0, spread: float = 0.2, mode: str = "lognormal"
     ) -> Participant:

@@ -125,3 +125,16 @@ def test_dask_local_cluster(tmp_path):
 def test_duplicate_units_are_refused(tmp_path):
     with pytest.raises(ValueError, match="unique"):
         run_units(square, [{"x": 1}, {"x": 1}], tmp_path, {}, workers=1)
+
+
+def test_write_csv_keeps_the_stated_columns_in_order(tmp_path):
+    import csv
+
+    from netlfd.studies.runner import write_csv
+
+    rows = [{"b": 1, "a": 2, "extra": 3}, {"a": 4, "b": 5, "extra": 6}]
+    path = write_csv(tmp_path / "t.csv", rows, ["a", "b"])
+    assert list(csv.reader(open(path))) == [["a", "b"], ["2", "1"], ["4", "5"]]
+    assert next(csv.reader(open(write_csv(tmp_path / "u.csv", rows)))) == ["b", "a", "extra"]
+    with pytest.raises(ValueError, match="no rows"):
+        write_csv(tmp_path / "v.csv", [])

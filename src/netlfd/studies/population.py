@@ -15,7 +15,6 @@ result is read.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import asdict, dataclass, field
 from functools import partial
@@ -24,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from netlfd.studies.runner import prepare_folder, run_units
+from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
 __all__ = [
     "PopulationConfig",
@@ -250,11 +249,7 @@ def validation_checks(rows: list[dict]) -> dict[str, Any]:
 # -- the run -------------------------------------------------------------------------------------------
 def write_demos_csv(path: Path, rows: list[dict]) -> Path:
     """Write ``demos.csv`` (columns :data:`DEMO_COLUMNS`)."""
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(DEMO_COLUMNS))
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: r[k] for k in DEMO_COLUMNS})
+    write_csv(path, rows, DEMO_COLUMNS)
     return path
 
 

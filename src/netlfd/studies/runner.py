@@ -19,6 +19,7 @@ Arguments and configuration are checked before the folder is created.
 from __future__ import annotations
 
 import atexit
+import csv
 import hashlib
 import json
 import os
@@ -42,6 +43,7 @@ __all__ = [
     "prepare_folder",
     "load_records",
     "run_units",
+    "write_csv",
 ]
 
 UNITS_FILE = "units.jsonl"
@@ -505,3 +507,20 @@ def _run(fn, units, keys, out: Path, n_workers: int, scheduler, description: str
                 done[unit_key(record["unit"])] = json.loads(_canonical(record))
                 bar.advance(task)
     return [done[k] for k in keys]
+
+
+def write_csv(
+    path: str | Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None
+) -> Path:
+    """Write rows as a CSV table with a header: ``columns`` in order (default: the first row's keys);
+    keys of a row outside them are left out."""
+    path = Path(path)
+    if columns is None:
+        if not rows:
+            raise ValueError(f"write_csv: no rows and no columns for {path}")
+        columns = list(rows[0])
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    return path

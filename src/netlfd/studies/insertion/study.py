@@ -10,7 +10,6 @@ visual coarse stage and with the Gaussian error, on the same poses.
 
 from __future__ import annotations
 
-import csv
 import os
 from dataclasses import asdict
 from functools import partial
@@ -23,7 +22,7 @@ from netlfd.studies.insertion.config import InsertionStudyConfig, is_run
 from netlfd.studies.insertion.models import load_keypoint_model, load_or_record_demos, prepare_models
 from netlfd.studies.insertion.report import write_report
 from netlfd.studies.insertion.trials import run_trial
-from netlfd.studies.runner import prepare_folder, run_units
+from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
 __all__ = ["RESULT_COLUMNS", "plan_units", "run_insertion_study"]
 
@@ -126,10 +125,7 @@ def run_insertion_study(
         | _coarse_columns(r["result"]["coarse_error"])
         for r in records
     ]
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(RESULT_COLUMNS))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "results.csv", rows, RESULT_COLUMNS)
     finals = {
         (
             r["unit"]["task"],

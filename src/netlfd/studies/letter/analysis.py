@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import csv
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from netlfd.studies.letter.config import METHODS, WEIGHT_METRICS, LetterStudyConfig
+from netlfd.studies.runner import write_csv
 
 # -- statistics and report -----------------------------------------------------------------------------
 MEASURES = {"position_rmse_cm": "position RMSE (cm)", "force_rmse_n": "force RMSE (N)"}
@@ -209,8 +209,4 @@ def write_stats(out: Path, analysis: dict) -> Path:
                         }
                     )
     path = out / "stats.csv"
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
+    return write_csv(path, rows)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import asdict
 from functools import partial
@@ -12,7 +11,7 @@ from netlfd.studies.letter.analysis import analyse, write_stats
 from netlfd.studies.letter.config import METHOD_TITLES, METHODS, LetterStudyConfig
 from netlfd.studies.letter.report import write_report
 from netlfd.studies.letter.units import result_rows, run_unit, study_units, trajectory_path
-from netlfd.studies.runner import prepare_folder, run_units
+from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
 
 def run_letter_study(
@@ -49,10 +48,7 @@ def run_letter_study(
         progress=progress,
     )
     rows = result_rows(records)
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "results.csv", rows)
     analysis = analyse(cfg, records, rows)
     write_stats(out, analysis)
     (out / "analysis.json").write_text(json.dumps(analysis, indent=1))

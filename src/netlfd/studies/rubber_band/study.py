@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import asdict
 from functools import partial
@@ -12,7 +11,7 @@ from netlfd.studies.rubber_band.analysis import RESULT_COLUMNS, analyse, result_
 from netlfd.studies.rubber_band.config import RubberBandStudyConfig
 from netlfd.studies.rubber_band.report import write_report
 from netlfd.studies.rubber_band.units import run_unit, trajectory_path
-from netlfd.studies.runner import prepare_folder, run_units
+from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
 __all__ = ["run_rubber_band_study", "study_units"]
 
@@ -65,10 +64,7 @@ def run_rubber_band_study(
         progress=progress,
     )
     rows = result_rows(records)
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(RESULT_COLUMNS))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "results.csv", rows, RESULT_COLUMNS)
     analysis = analyse(records, rows)
     (out / "analysis.json").write_text(json.dumps(analysis, indent=1))
     figures = _figures(out, cfg, analysis)

@@ -420,17 +420,17 @@ class RubberBandTask:
 
         points, _ = self.via_points()
         length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
-        timed = self.scripted_trajectory()
+        segments = _segments(points, self.speed)
+        timed = np.concatenate([points[:1], *segments])  # = scripted_trajectory()
         # the hand rests at each via-point, where the scripted movement's segments meet
-        ends = np.cumsum([len(seg) for seg in _segments(points, self.speed)])
-        gates = ends / (len(timed) - 1.0)
-        u = np.linspace(0.0, len(timed) - 1.0, int(n))
-        outline = np.column_stack([np.interp(u, np.arange(len(timed)), timed[:, j]) for j in range(3)])
-        keep = np.concatenate([[True], np.linalg.norm(np.diff(outline, axis=0), axis=1) > 0])
-        outline = outline[keep]
+        gates = np.cumsum([len(seg) for seg in segments]) / (len(timed) - 1.0)
         # what the operator expects to feel: the band's pull along the scripted movement (its warm-up)
         pull = self.replay(timed)[0]
-        expected = np.column_stack([np.interp(u, np.arange(len(timed)), pull[:, j]) for j in range(3)])[keep]
+        u = np.linspace(0.0, len(timed) - 1.0, int(n))
+        both = np.column_stack([timed, pull])
+        table = np.column_stack([np.interp(u, np.arange(len(timed)), both[:, j]) for j in range(6)])
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(table[:, :3], axis=0), axis=1) > 0])
+        outline, expected = table[keep, :3], table[keep, 3:]
         return TeleopTask(
             outline=outline,
             force=np.zeros(len(outline)),

@@ -1157,7 +1157,8 @@ def run_session(
                 if path_mode:
                     # a via-point gate: the plan goes past it once the seen tip has reached it
                     gate = path[int(min(s, 1.0) * (path.shape[0] - 1)), 9]
-                    if gate <= 1.0 and _minjerk(clock_next / t_plan) >= gate:
+                    s_next = _minjerk(clock_next / t_plan)
+                    if gate <= 1.0 and s_next >= gate:
                         gx = pen_x - _path_at(path, gate, 0)
                         gy = pen_y - _path_at(path, gate, 1)
                         gz = pen_z - _path_at(path, gate, 7)
@@ -1166,7 +1167,7 @@ def run_session(
                             if gate_time < t_stall:
                                 stalled = True
                                 clock_next = plan_clock
-                    elif gate_time > 0.0 and _minjerk(clock_next / t_plan) < gate:
+                    elif gate_time > 0.0 and s_next < gate:
                         gate_time = 0.0
                 if not stalled:
                     plan_clock = clock_next

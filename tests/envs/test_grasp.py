@@ -21,9 +21,11 @@ from netlfd.envs.grasp import (
     FRANKA_PAD_HALF_SIZE,
     GraspFace,
     grasp_xml,
+    pad_gap,
     patch_torsion_radius,
     slip_limits,
 )
+from netlfd.envs.key import KeyParams
 
 
 def test_slip_limits_by_hand():
@@ -153,3 +155,56 @@ def test_the_keys_bow_holds_a_lock_torque_that_friction_at_its_thickness_would_n
     _load(env, "turn", 0.5)
     assert env.slips == 0
     assert abs(env.grasp_offset()[0] - start[0]) < 2e-3
+
+
+def test_pad_gap_by_hand():
+    """The pads' gap when the part has turned in them: a rectangle's extent t cos a + w sin a across the
+    grasp axis, a regular hexagon's from across the flats (s) to across the corners (2 s / sqrt 3) with a
+    60 deg period, a round part's at any turn."""
+    bow = GraspFace(z=0.1, half_gap=0.003, half_width=0.012, half_height=0.006, surface="bow")
+    assert pad_gap(bow, 0.0) == pytest.approx(0.006)
+    assert pad_gap(bow, np.pi / 2) == pytest.approx(0.024)
+    assert pad_gap(bow, -np.deg2rad(30.0)) == pytest.approx(0.006 * np.cos(np.pi / 6) + 0.024 * 0.5)
+    s = 0.00635
+    hexagon = GraspFace(z=0.1, half_gap=s / 2, half_width=s / np.sqrt(12), half_height=0.008, surface="hex",
+                        section="hexagon")  # fmt: skip
+    assert pad_gap(hexagon, 0.0) == pytest.approx(s)
+    assert pad_gap(hexagon, np.deg2rad(30.0)) == pytest.approx(2 * s / np.sqrt(3))
+    assert pad_gap(hexagon, np.deg2rad(70.0)) == pytest.approx(pad_gap(hexagon, np.deg2rad(10.0)))
+    assert pad_gap(hexagon, np.deg2rad(-10.0)) == pytest.approx(pad_gap(hexagon, np.deg2rad(10.0)))
+    rod = GraspFace(z=0.1, half_gap=0.004, half_width=0.004, half_height=0.008, surface="rod", shape="round")
+    assert pad_gap(rod, 1.0) == pytest.approx(0.008)
+    with pytest.raises(ValueError, match="section"):
+        pad_gap(GraspFace(0.1, 0.003, 0.012, 0.006, "bow", section="oval"), 0.1)
+    with pytest.raises(ValueError, match="finite"):
+        pad_gap(bow, np.nan)
+
+
+def test_a_key_turned_against_locked_pins_turns_in_the_fingers_and_opens_them():
+    """The key's false "done": the blade 10 mm deep, where the pins still hold the core, and the hand turned
+    80 deg by its target (the wrist's 20 N m/rad far above the bow's 1.19 N m break-out). The core stays,
+    the bow turns in the fingers, and the hand's width reading shows it; with the rigid grasp the lock's
+    torque holds the hand instead and the width never changes."""
+    for grasp in ("friction", "rigid"):
+        env = make_insertion_task("key", pose_seed=3, params=KeyParams(grasp=grasp))
+        env.reset()
+        guide = HumanGuide(env, np.random.default_rng(3))
+        script = env.demo_script(guide)
+        obs = env.last_observation
+        for target, wrench in script:  # the demonstrator's way in, stopped 10 mm deep
+            obs = env.step(target, wrench)
+            if env.blade_depth() > 0.010:
+                break
+        assert env.pins_engaged()
+        start = obs.gripper_width
+        assert start == pytest.approx(0.006, abs=1e-5)  # the bow's thickness (its creep aside)
+        target = obs.d[:6].copy()
+        target[5] += np.deg2rad(80.0)  # the executor's step to a final state: the target jumps there
+        for _ in range(200):
+            obs = env.step(target)
+        assert abs(np.rad2deg(env.core_angle())) < 2.0
+        if grasp == "friction":
+            assert abs(np.rad2deg(env.grasp_offset()[0])) > 45.0  # the rest: the blade's play in the slot
+            assert obs.gripper_width - start > 0.010
+        else:
+            assert obs.gripper_width == start

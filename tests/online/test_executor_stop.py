@@ -76,3 +76,37 @@ def test_force_tolerance_widens_with_the_states_spread():
     off = FINAL + np.array([0, 0, 0, 0, 0, 0, 0, 0, 4.0])
     assert run(lambda k: off) is None
     assert run(lambda k: off, force_std=np.full((3, 3), 1.5)) is not None
+
+
+def run_with_width(width, steps=200, **options):
+    """As :func:`run` at the final state, with the gripper's width ``width(k)`` (m) in every observation;
+    returns (step of done or None, the executor)."""
+    model = chain_model()
+    ex = OnlineExecutor(PathPlanner(model, model.final_states_, 1), **options)
+    ex.reset()
+    for k in range(steps):
+        obs = SimpleNamespace(d=FINAL, tcp_velocity=np.zeros(6), gripper_width=width(k))
+        if ex.step(obs).done:
+            return k, ex
+    return None, ex
+
+
+def test_no_done_once_the_gripper_width_left_its_start():
+    """A part that turned in the fingers opens them: from then on the hand's pose at a final state says
+    nothing about the part, and the run is never done, even when the width comes back (a hex shank a whole
+    flat further)."""
+    # 6 mm bow, pried 2 mm open after 0.05 s, back at 6 mm after 0.1 s
+    k, ex = run_with_width(lambda k: 0.008 if 5 <= k < 10 else 0.006)
+    assert k is None and ex.grasp_lost_
+    # a change within the tolerance (0.9 mm) and a still grip stop as before, after hold_time
+    for width in (lambda k: 0.006 + 0.0009 * (k >= 5), lambda k: 0.006):
+        k, ex = run_with_width(width)
+        assert k is not None and k * 0.01 == pytest.approx(0.3, abs=0.02) and not ex.grasp_lost_
+
+
+def test_the_grasp_check_is_off_without_a_width_or_a_tolerance():
+    k, ex = run_with_width(lambda k: 0.006 + 0.01 * (k >= 5), grasp_width_tol=None)
+    assert k is not None and not ex.grasp_lost_
+    assert run(lambda k: FINAL) is not None  # observations without gripper_width
+    with pytest.raises(ValueError, match="grasp_width_tol"):
+        OnlineExecutor(PathPlanner(chain_model(), np.array([2]), 1), grasp_width_tol=0.0)

@@ -94,3 +94,20 @@ def test_the_policy_refuses_a_step_before_reset_and_foreign_frames(model):
         policy.step(obs)
     with pytest.raises(ValueError, match="only a 'bottleneck' pose"):
         policy.reset(obs, {"end": [0, 0]})
+
+
+def test_the_gripper_width_reaches_the_executors_grasp_check(model):
+    """The policy hands the measured width to the executor: a widened grip turns the grasp check on; a bad
+    width is refused where it is given."""
+    policy = OhmmPaPolicy(model, ExecutorSettings(decision_period=0.01))
+    obs = Observation(0, [0, 0, 0], [0, 0, 0, 1], gripper_width=0.006)
+    policy.reset(obs)
+    policy.step(obs)
+    policy.step(Observation(1, [0, 0, 0], [0, 0, 0, 1], gripper_width=0.0065))
+    assert not policy.executor.grasp_lost_
+    policy.step(Observation(2, [0, 0, 0], [0, 0, 0, 1], gripper_width=0.0085))
+    assert policy.executor.grasp_lost_
+    for bad in (np.nan, -0.001):
+        with pytest.raises(ValueError, match="gripper_width"):
+            Observation(0, [0, 0, 0], [0, 0, 0, 1], gripper_width=bad)
+    assert Observation.from_pose(0, np.eye(4), gripper_width=0.01).gripper_width == 0.01

@@ -240,3 +240,24 @@ def test_the_recording_reaches_every_unit_and_the_config_as_a_flat_string():
         tiny(recording="perfect").check()
     result = CliRunner().invoke(app, ["study", "insertion", "--help"], env={"COLUMNS": "200"})
     assert result.exit_code == 0 and "--recording" in result.output
+
+
+def test_the_grasp_check_reaches_every_unit_and_the_cli():
+    assert {u["grasp_check"] for u in plan_units(tiny())} == {True}
+    assert {u["grasp_check"] for u in plan_units(tiny(grasp_check=False))} == {False}
+    assert asdict(tiny())["grasp_check"] is True
+    result = CliRunner().invoke(app, ["study", "insertion", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0 and "--no-grasp-check" in result.output
+
+
+@pytest.mark.parametrize("task", ["plug", "key"])
+def test_the_demonstrator_reference_runs_its_script_at_a_trial_pose(task, tmp_path):
+    """The ceiling's trial: the scripted demonstrator in the trial's world from the same bottleneck, judged
+    by the world; it needs no model, and its person is its own stream per pose."""
+    from netlfd.studies.insertion.trials import run_trial
+
+    (unit,) = [u for u in plan_units(tiny(tasks=[task], methods=["demonstrator"], time_limit_s=None))]
+    assert unit["method"] == "demonstrator" and unit["hand"] == "wobble"
+    result = run_trial(unit, str(tmp_path))
+    assert result["stop"] == "end" and result["success"] == 1 and result["false_done"] == 0
+    assert not any(tmp_path.iterdir())  # nothing read or written

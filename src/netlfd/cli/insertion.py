@@ -10,7 +10,7 @@ from netlfd.cli._study import check_n_iter, run_study
 
 #: The smallest run that exercises the whole study: one task, two poses, short trials.
 QUICK = {"poses": 2, "time_limit_s": 12.0, "hmm_iter": 5}
-_DEFAULT_METHODS = "ohmm-pa,gmm10,gmm49,hsmm10,ohmm-pa+w,gmm10+w,gmm49+w,hsmm10+w"
+_DEFAULT_METHODS = "ohmm-pa,gmm10,gmm49,hsmm10,demonstrator,ohmm-pa+w,gmm10+w,gmm49+w,hsmm10+w"
 
 
 def insertion(
@@ -30,7 +30,9 @@ def insertion(
     workers: int = typer.Option(None, help="Local worker processes (default: all cores)."),
     scheduler: str = typer.Option(None, help="Dask scheduler address, e.g. tcp://host:8786."),
     methods: str = typer.Option(
-        _DEFAULT_METHODS, help="Comma-separated methods (also ohmm-pa-exact); +w: wrench on every task."
+        _DEFAULT_METHODS,
+        help="Comma-separated methods (also ohmm-pa-exact); +w: wrench on every task; demonstrator: the "
+        "scripted demonstrator at the trial poses (the ceiling reference).",
     ),
     rotational_stiffness: float = typer.Option(
         20.0,
@@ -53,6 +55,11 @@ def insertion(
         help="oHMM-PA stops on done only after turning the part (engaged) as far as the demonstrations did "
         "where no final pose shows it (the screw's last turn; beyond the paper); --no-turn-check: the "
         "paper's final-state test alone.",
+    ),
+    grasp_check: bool = typer.Option(
+        True,
+        help="oHMM-PA stops on done only while the gripper's width is what it was at the start (the part "
+        "has not turned in the fingers; beyond the paper); --no-grasp-check: no grasp check.",
     ),
     grasp: str = typer.Option(
         "friction",
@@ -105,6 +112,7 @@ def insertion(
         parts=parts,
         hand=hand,
         turn_check=turn_check,
+        grasp_check=grasp_check,
         grasp=grasp,
         hold_stiffness=hold_stiffness,
         recess=recess,

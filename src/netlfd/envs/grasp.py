@@ -24,6 +24,12 @@ to the load (measured on the gear at 80 % of the turn limit: 8e-4 rad/s, 0.05 de
 5 N m/rad give), which :data:`netlfd.envs.insertion.SLIP_ANGLE` counts as a slip only once it adds up to
 0.1 deg.
 
+What the hand senses of a slip: the gap between its fingers (the Franka Hand's measured ``width``). A part
+held on flat faces that turns about the tool axis pries the pads apart to its cross-section's extent along the
+grasp axis (:func:`pad_gap`: a rectangle's grows from its thickness towards its width, a hexagon's from across
+the flats to across the corners); a round part and a slide or pivot leave it unchanged. The fingers are taken
+to follow the part (the grip force keeps them on it).
+
 ``grasp="rigid"`` keeps the part fixed in the hand (no joints), the project's earlier model.
 
 Optionally the hold gives elastically about the tool axis before it slips (``hold_stiffness``, N m/rad: soft
@@ -60,6 +66,7 @@ __all__ = [
     "GRASP_JOINTS",
     "PAD_FRICTION",
     "GraspFace",
+    "pad_gap",
     "patch_torsion_radius",
     "slip_limits",
     "grasp_xml",
@@ -106,6 +113,9 @@ class GraspFace:
     shape : {"flat", "round"}
         Flat faces (the turn about the tool axis pries the pads apart) or a round surface (it slides on
         them); see the module docstring.
+    section : {"rectangle", "hexagon"}
+        The held cross-section across the tool axis, for :func:`pad_gap`: a rectangle of half-sides
+        ``half_width`` x ``half_gap``, or a regular hexagon ``2 half_gap`` across the flats the pads hold.
     """
 
     z: float
@@ -114,6 +124,7 @@ class GraspFace:
     half_height: float
     surface: str
     shape: str = "flat"
+    section: str = "rectangle"
 
 
 def patch_torsion_radius(half_a: float, half_b: float, n: int = 400) -> float:
@@ -125,6 +136,32 @@ def patch_torsion_radius(half_a: float, half_b: float, n: int = 400) -> float:
     u = (np.arange(n) + 0.5) / n
     x, y = np.meshgrid(half_a * u, half_b * u)
     return float(np.mean(np.hypot(x, y)))
+
+
+def pad_gap(face: GraspFace, turn: float) -> float:
+    """Gap between the pads (m) when the part held at ``face`` has turned ``turn`` rad about the tool axis in
+    the fingers: the extent of its cross-section along the grasp axis (``2 half_gap`` unturned; a round part's
+    at any turn).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``face.section`` or a turn that is not finite.
+    """
+    if not np.isfinite(turn):
+        raise ValueError(f"the part's turn in the fingers must be finite, got {turn!r}")
+    if face.shape == "round":
+        return 2.0 * face.half_gap
+    if face.section == "rectangle":
+        c, s = abs(np.cos(turn)), abs(np.sin(turn))
+        return 2.0 * (face.half_gap * c + face.half_width * s)
+    if face.section == "hexagon":
+        # Circumradius R = across-flats / sqrt(3); the extent along a direction phi from the nearest corner
+        # is 2 R cos(phi), and the pads' normal starts 30 deg from a corner (on a flat).
+        radius = 2.0 * face.half_gap / np.sqrt(3.0)
+        phi = np.mod(turn, np.pi / 3.0) - np.pi / 6.0
+        return float(2.0 * radius * np.cos(phi))
+    raise ValueError(f"a grasp face's section is 'rectangle' or 'hexagon', got {face.section!r}")
 
 
 def slip_limits(

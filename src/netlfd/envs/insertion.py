@@ -38,6 +38,7 @@ from netlfd.envs.grasp import (
     PAD_FRICTION,
     GraspFace,
     grasp_xml,
+    pad_gap,
 )
 from netlfd.envs.panda import READY_POSE, TORQUE_LIMITS, panda_scene_xml, solve_ik
 from netlfd.envs.recording import (
@@ -220,6 +221,10 @@ class Observation:
         The compensated contact force in world axes, N.
     torque_world : ndarray, shape (3,)
         The compensated contact torque about the sensor origin (the flange) in world axes, N m.
+    gripper_width : float
+        The gap between the hand's fingers, m (the Franka Hand's measured ``width``): the held part's extent
+        between the pads, wider once it has turned in them (:func:`netlfd.envs.grasp.pad_gap`); exact, no
+        reading noise is modelled.
     """
 
     d: np.ndarray
@@ -230,6 +235,7 @@ class Observation:
     tcp_velocity: np.ndarray
     force_world: np.ndarray = field(repr=False)
     torque_world: np.ndarray = field(repr=False)
+    gripper_width: float
 
 
 class InsertionEnv:
@@ -720,6 +726,11 @@ class InsertionEnv:
             self._slipping = True
         self._grasp_last = q
 
+    def gripper_width(self) -> float:
+        """The gap between the fingers, m: the held part's extent between the pads at its turn in them."""
+        turn = float(self.data.qpos[self._grasp_qpos[0]]) if len(self._grasp_qpos) else 0.0
+        return pad_gap(self.grasp_face, turn)
+
     def grasp_offset(self) -> np.ndarray:
         """How far the part has slipped in the hand: turn about the tool axis (rad), slide along it (m),
         pivot about the grasp axis (rad), shape (3,); zeros with ``grasp="rigid"``."""
@@ -828,6 +839,7 @@ class InsertionEnv:
             tcp_velocity=vel,
             force_world=wrench_world[:3].copy(),
             torque_world=wrench_world[3:].copy(),
+            gripper_width=self.gripper_width(),
         )
 
     # -- helpers for tasks and demonstrators -----------------------------------------------

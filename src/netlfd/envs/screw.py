@@ -216,6 +216,7 @@ class ScrewEnv(InsertionEnv):
             half_width=across / np.sqrt(3.0) / 2,
             half_height=FRANKA_PAD_HALF_SIZE,
             surface="two flats of the bit's 1/4 in hex shank",
+            section="hexagon",
         )
 
     def _tool_xml(self):

@@ -40,6 +40,21 @@ run; :func:`demonstrated_turn` takes the least of the demonstrations' less ``fin
 wiggles add nothing; tasks whose demonstrations turn nothing there (gear, plug) get no requirement, nor
 do those whose demonstrations end at the angle they turned to (a key's quarter turn), which the
 orientation test already sees.
+
+Beyond the paper (option ``grasp_width_tol``, default :data:`GRASP_WIDTH_TOL`; observations that carry a
+``gripper_width``): "done" needs the part still held as it was grasped. The final-state test sees the hand,
+and the hand's pose says where the part is only while the part has not moved in the fingers. A part held on
+flat faces that turns in the fingers pries them apart (:func:`netlfd.envs.grasp.pad_gap`), which the gripper
+measures: once the width has left its value at the run's first observation by more than the tolerance the
+grasp counts as lost for the rest of the run (``grasp_lost_``) and no final state is held (found on the
+key's false "done" in Table I with the gripper's hold, two of nine replayed: the blade 14 mm deep, short of
+where the pins release the core, while the wrist's quarter turn, up to about 28 N m at the 20 N m/rad
+wrist, turned the hand 80 deg past a bow that stayed in the lock; the bow's turn in the fingers would open
+them from 6 to about 24 mm). The tolerance is no fit: a 1 mm change is
+far above a gripper's reading of a still part and far below what a turn of a few degrees opens (the key's
+bow: 1.3 mm at 3 deg; the gear's block: 1 mm at 1.2 deg). A slide along the tool axis or a pivot about the
+grasp axis leaves the width as it was; a hexagonal shank turned a whole flat (60 deg) reads its start
+width again, which the sticky ``grasp_lost_`` still remembers.
 """
 
 from __future__ import annotations
@@ -53,6 +68,7 @@ from netlfd.online.pathplan import PathPlanner, PlanDecision
 
 __all__ = [
     "ExecutorCommand",
+    "GRASP_WIDTH_TOL",
     "OnlineExecutor",
     "demonstrated_turn",
     "engaged_turn",
@@ -89,6 +105,8 @@ class ExecutorCommand:
 #: Default depth tolerance of a reached or held state (m) and orientation tolerance of a held final (rad).
 POSITION_TOL = 0.001
 FINAL_ROTATION_TOL = np.deg2rad(10.0)
+#: Default change of the gripper's width (m) beyond which the grasp counts as lost (module docstring).
+GRASP_WIDTH_TOL = 0.001
 
 
 def engagement_floor(final_depths: np.ndarray, position_tol: float = POSITION_TOL) -> float:
@@ -218,6 +236,10 @@ class OnlineExecutor:
         Signed rotation about the tool axis engaged in the part (:func:`engaged_turn`, rad) the run must
         have made before a final state counts as reached, e.g. :func:`demonstrated_turn`; 0 (default):
         none, the paper's stop (see module docstring).
+    grasp_width_tol : float or None
+        Change of the observed ``gripper_width`` (m) from its first value beyond which the grasp counts as
+        lost and no final state is held (module docstring); None: no grasp check. Observations without a
+        ``gripper_width`` are not checked.
     """
 
     def __init__(
@@ -237,6 +259,7 @@ class OnlineExecutor:
         force_feedforward: bool = False,
         remember_failed_finals: bool = True,
         required_turn: float = 0.0,
+        grasp_width_tol: float | None = GRASP_WIDTH_TOL,
     ) -> None:
         self.planner = planner
         self.dt = dt
@@ -253,6 +276,9 @@ class OnlineExecutor:
         self.force_feedforward = force_feedforward
         self.remember_failed_finals = remember_failed_finals
         self.required_turn = float(required_turn)
+        if grasp_width_tol is not None and not (np.isfinite(grasp_width_tol) and grasp_width_tol > 0):
+            raise ValueError(f"grasp_width_tol must be a positive width (m) or None, got {grasp_width_tol!r}")
+        self.grasp_width_tol = grasp_width_tol
         if self.required_turn != 0.0 and planner.means.shape[1] < 9:
             raise ValueError("required_turn needs 9-dimensional states (pose and force)")
         finals_z = planner.means[planner.final_states, 2]
@@ -277,6 +303,10 @@ class OnlineExecutor:
         self.done_ = False
         #: Rotation about the tool axis engaged in the part so far (:func:`engaged_turn`), rad.
         self.engaged_turn_ = 0.0
+        #: Whether the gripper's width has left its first value by more than ``grasp_width_tol``: the part
+        #: moved in the fingers, and "done" is off for the rest of the run.
+        self.grasp_lost_ = False
+        self._grasp_width: float | None = None
         #: (time, current state, next state, outcome of the previous decision step) per decision.
         self.trace_: list[tuple[float, int, int, str]] = []
         #: The planner's decision behind each entry of ``trace_`` (Eq. 9 score, path length, the first
@@ -358,13 +388,20 @@ class OnlineExecutor:
         ----------
         observation : ndarray of shape (9,), or an object with ``d`` (9,) and optionally ``tcp_velocity`` (6,)
             d_t in the bottleneck frame; the velocity (m/s, rad/s) is estimated from successive poses when
-            not given.
+            not given. An optional ``gripper_width`` (m) is checked against its first value
+            (``grasp_width_tol``).
         """
         d = np.asarray(getattr(observation, "d", observation), dtype=np.float64)
         velocity = getattr(observation, "tcp_velocity", None)
         if d.shape != (self.planner.means.shape[1],) or not np.all(np.isfinite(d)):
             raise ValueError(f"observation d must be a finite 9-vector, got {d!r}")
         lin, ang = self._speeds(d, velocity)
+        width = getattr(observation, "gripper_width", None)
+        if width is not None and self.grasp_width_tol is not None:
+            if self._grasp_width is None:
+                self._grasp_width = float(width)
+            elif abs(float(width) - self._grasp_width) > self.grasp_width_tol:
+                self.grasp_lost_ = True
         if self.required_turn != 0.0 and self._previous is not None:
             self.engaged_turn_ += engaged_turn(np.stack([self._previous, d]), self._turn_floor)
         self._previous = d.copy()
@@ -378,6 +415,7 @@ class OnlineExecutor:
             at_final = self.planner.is_final[self._target]
             held = (
                 still
+                and not self.grasp_lost_
                 and self.turned_enough()
                 and any(self._final_held(d, f) for f in self.planner.final_states)
             )

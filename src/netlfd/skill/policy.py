@@ -81,6 +81,10 @@ class Observation:
     channels : dict of str to float, optional
         Measured values of a skill's inputs that are no pose channel (a joint position), by name: only the
         kinematic robot of ``netlfd reproduce`` reports them; no robot link does.
+    gripper_width : float, optional
+        The measured gap between the gripper's fingers, m (the Franka Hand's ``width``); None: not measured.
+        oHMM-PA stops on "done" only while it is what it was at ``reset`` (the part has not turned in the
+        fingers, :class:`~netlfd.online.OnlineExecutor`).
     """
 
     k: int
@@ -88,19 +92,32 @@ class Observation:
     orientation: np.ndarray
     wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
     channels: dict | None = None
+    gripper_width: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", int(self.k))
         object.__setattr__(self, "position", _vec(self.position, 3, "position"))
         object.__setattr__(self, "orientation", _vec(self.orientation, 4, "orientation"))
         object.__setattr__(self, "wrench", _vec(self.wrench, 6, "wrench"))
+        if self.gripper_width is not None:
+            width = float(self.gripper_width)
+            if not (np.isfinite(width) and width >= 0.0):
+                raise ValueError(f"gripper_width must be a finite width >= 0 (m), got {self.gripper_width!r}")
+            object.__setattr__(self, "gripper_width", width)
 
     @classmethod
-    def from_pose(cls, k: int, pose: np.ndarray, wrench: np.ndarray | None = None) -> Observation:
-        """From a homogeneous TCP pose (4, 4) in the base frame and a wrench (6,) (default zero)."""
+    def from_pose(
+        cls,
+        k: int,
+        pose: np.ndarray,
+        wrench: np.ndarray | None = None,
+        gripper_width: float | None = None,
+    ) -> Observation:
+        """From a homogeneous TCP pose (4, 4) in the base frame, a wrench (6,) (default zero) and the
+        gripper's width (m, optional)."""
         pose = np.asarray(pose, dtype=np.float64)
         w = np.zeros(6) if wrench is None else wrench
-        return cls(k, pose[:3, 3].copy(), matrix_to_quaternion(pose[:3, :3]), w)
+        return cls(k, pose[:3, 3].copy(), matrix_to_quaternion(pose[:3, :3]), w, None, gripper_width)
 
     def pose(self) -> np.ndarray:
         """The TCP pose as a homogeneous transform, shape (4, 4)."""
@@ -442,7 +459,7 @@ class OhmmPaPolicy:
             lin = (rel[:3, 3] - prev[:3, 3]) / span
             velocity = np.concatenate([lin, _rotvec(rel[:3, :3] @ prev[:3, :3].T) / span])
         self._previous = (obs.k, rel)
-        return _ExecutorObservation(d, velocity)
+        return _ExecutorObservation(d, velocity, obs.gripper_width)
 
     def step(self, observation: Observation) -> Command:
         """The command for the period after ``observation``."""
@@ -470,6 +487,7 @@ class OhmmPaPolicy:
 class _ExecutorObservation:
     d: np.ndarray
     tcp_velocity: np.ndarray | None
+    gripper_width: float | None
 
 
 def _rotvec(r: np.ndarray) -> np.ndarray:

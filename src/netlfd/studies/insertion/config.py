@@ -15,6 +15,10 @@ Methods
     ``ohmm-pa`` with the coarse stage's demonstration-to-trial spread (x, y and yaw: twice the variance of the
     Gaussian bottleneck error) added to every state's covariance in Eq. 5 only
     (:class:`~netlfd.online.PathPlanner` ``coarse_covariance``).
+``demonstrator`` (a reference beyond the paper)
+    The scripted demonstrator that recorded the demonstrations, one attempt at each trial pose in the trial's
+    world: what the shown strategy achieves there, the ceiling of a learner that reproduced it perfectly. It
+    sees the object (its perception errors aside), which no learned method does.
 ``<method>+w`` (ablation beyond the paper)
     The same method with a wrench channel on all four tasks: the baselines' models are fitted on (pose,
     force) and command the negated regressed force; ``ohmm-pa+w`` commands its key points' negated force on
@@ -42,6 +46,7 @@ __all__ = [
     "PAPER_METHODS",
     "PAPER_STATES",
     "PAPER_TABLE",
+    "REFERENCE_METHODS",
     "InsertionStudyConfig",
     "base_method",
     "commands_wrench",
@@ -54,9 +59,12 @@ PAPER_METHODS = ("ohmm-pa", "ohmm-pa-exact", "gmm10", "gmm49", "hsmm10")
 ABLATION_METHODS = ("ohmm-pa+w", "gmm10+w", "gmm49+w", "hsmm10+w")
 #: The key-point HMM methods (one trained model each task and seed, different planners or Eq. 5).
 ONLINE_METHODS = ("ohmm-pa", "ohmm-pa-exact", "ohmm-pa-coarse")
-METHODS = PAPER_METHODS + ABLATION_METHODS + ("ohmm-pa-coarse",)
-#: What ``netlfd study insertion`` runs unless told otherwise: the paper's comparison and the ablation.
-DEFAULT_METHODS = ("ohmm-pa", "gmm10", "gmm49", "hsmm10") + ABLATION_METHODS
+#: References beside the learned methods (no model): the scripted demonstrator at the trial poses.
+REFERENCE_METHODS = ("demonstrator",)
+METHODS = PAPER_METHODS + ABLATION_METHODS + ("ohmm-pa-coarse",) + REFERENCE_METHODS
+#: What ``netlfd study insertion`` runs unless told otherwise: the paper's comparison, the demonstrator's
+#: ceiling and the ablation.
+DEFAULT_METHODS = ("ohmm-pa", "gmm10", "gmm49", "hsmm10", "demonstrator") + ABLATION_METHODS
 BASELINES = ("gmm10", "gmm49", "hsmm10")
 ALL_TASKS = ("gear", "plug", "key", "screw")
 #: Tasks on which the paper commanded an external wrench (oHMM-PA only).
@@ -177,6 +185,10 @@ class InsertionStudyConfig:
         the turn (the screw's last turn; nothing for gear and plug, and the key's quarter turn is in its
         final orientation) (:func:`netlfd.online.executor.demonstrated_turn`); off: the paper's
         final-state test alone.
+    grasp_check : bool
+        Beyond the paper (default on): oHMM-PA may stop on "done" only while the gripper's measured width is
+        what it was at the start (the part has not turned in the fingers,
+        :data:`netlfd.online.executor.GRASP_WIDTH_TOL`); off: no grasp check.
     grasp : {"friction", "rigid"}
         How the hand holds the part (:mod:`netlfd.envs.grasp`): between the Franka Hand's pads at 70 N,
         slipping (turn, slide, pivot) once the load exceeds the pads' friction (default), or fixed in the
@@ -214,6 +226,7 @@ class InsertionStudyConfig:
     parts: str = "sourced"
     hand: str = "wobble"
     turn_check: bool = True
+    grasp_check: bool = True
     grasp: str = "friction"
     hold_stiffness: float | None = None
     recess: str = "iso4757"

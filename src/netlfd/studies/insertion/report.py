@@ -16,6 +16,7 @@ from netlfd.studies.insertion.config import (
     NOT_EVALUATED_REASON,
     PAPER_STATES,
     PAPER_TABLE,
+    REFERENCE_METHODS,
     InsertionStudyConfig,
     base_method,
     is_run,
@@ -111,7 +112,8 @@ def _table(rows, seeds, tasks, methods, with_paper: bool) -> list[str]:
         cells = []
         for method in methods:
             cell = _cell(rows, seeds, task, method)
-            if with_paper and not method.endswith("exact") and is_run(task, method):
+            reference = method in REFERENCE_METHODS
+            if with_paper and not method.endswith("exact") and not reference and is_run(task, method):
                 paper = PAPER_TABLE.get(task, {}).get(method)
                 cell += f" [{'n/e' if paper is None else f'{paper} %'}]"
             cells.append(cell)
@@ -177,8 +179,8 @@ def _parts_facts(cfg: InsertionStudyConfig) -> str:
 def _stops(rows, tasks, methods) -> list[str]:
     lines = [
         "| task | method | trials | success | mean time (s) | mean retries | stops done / end / time limit "
-        "| false done | slips |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| false done | slips | grasp lost |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for task in tasks:
         for method in methods:
@@ -190,10 +192,12 @@ def _stops(rows, tasks, methods) -> list[str]:
             retries = np.mean([r["retries"] for r in mine])
             false_done = sum(r["false_done"] for r in mine)
             slips = sum(r["slips"] for r in mine)
+            checked = [int(r["grasp_lost"]) for r in mine if r.get("grasp_lost", "") != ""]
+            lost = sum(checked) if checked else "-"
             lines.append(
                 f"| {task} | {method} | {len(mine)} | {sum(r['success'] for r in mine)} | "
                 f"{duration:.1f} | {retries:.1f} | "
-                f"{stops['done']} / {stops['end']} / {stops['timeout']} | {false_done} | {slips} |"
+                f"{stops['done']} / {stops['end']} / {stops['timeout']} | {false_done} | {slips} | {lost} |"
             )
     return lines
 
@@ -507,7 +511,16 @@ def write_report(
         *_table(rows, seeds, cfg.tasks, paper, with_paper=True),
         "",
         "Cells: success over seeds x poses [95 % Wilson interval] (successes/trials; rate per seed) "
-        "[paper's Table I]. n/e: " + NOT_EVALUATED_REASON + ".",
+        "[paper's Table I]. n/e: "
+        + NOT_EVALUATED_REASON
+        + "."
+        + (
+            " demonstrator: the scripted demonstrator that recorded the demonstrations, one attempt at each "
+            "trial pose in the trial's world, from the same bottleneck: the ceiling of a learner that "
+            "reproduced the shown strategy perfectly (it sees the object, no learned method does)."
+            if "demonstrator" in paper
+            else ""
+        ),
     ]
     if ablation:
         lines += [
@@ -540,8 +553,14 @@ def write_report(
             if cfg.turn_check
             else " (the paper's test; no turn check)"
         )
-        + "; end = an offline trajectory played out and the arm still; time limit. A false done is a done "
-        "stop the world does not confirm.",
+        + (
+            ", with the gripper's width unchanged (grasp check: a part that turned in the fingers opens "
+            "them; grasp lost counts oHMM-PA trials where it did)"
+            if cfg.grasp_check
+            else " (no grasp check)"
+        )
+        + "; end = an offline trajectory played out and the arm still, or the demonstrator's script ended; "
+        "time limit. A false done is a done stop the world does not confirm.",
         "",
         "## Current-state estimate (Eq. 5)",
         "",

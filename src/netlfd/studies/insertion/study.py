@@ -33,11 +33,12 @@ __all__ = ["RESULT_COLUMNS", "plan_units", "prepare_task", "run_insertion_study"
 
 RESULT_COLUMNS = (
     "task", "method", "seed", "pose", "pose_seed", "coarse", "success", "stop", "false_done", "duration_s",
-    "retries", "slips", "coarse_dx_mm", "coarse_dy_mm", "coarse_dyaw_deg", "distinct_current",
+    "retries", "slips", "grasp_lost", "coarse_dx_mm", "coarse_dy_mm", "coarse_dyaw_deg", "distinct_current",
     "nearest_final_share", "nearest_final_yaw_deg",
 )  # fmt: skip
-#: Facts of oHMM-PA's state estimate per trial (blank for the offline methods and where yaw does not decide).
-_ONLINE_FACTS = ("distinct_current", "nearest_final_share", "nearest_final_yaw_deg")
+#: Facts of oHMM-PA's run per trial (blank for the other methods; the yaw facts also where yaw does not
+#: decide): its grasp check and state estimate.
+_ONLINE_FACTS = ("grasp_lost", "distinct_current", "nearest_final_share", "nearest_final_yaw_deg")
 
 
 def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
@@ -56,6 +57,8 @@ def plan_units(cfg: InsertionStudyConfig) -> list[dict]:
             "lock": cfg.lock,
             "parts": cfg.parts,
             "turn_check": cfg.turn_check,
+            "grasp_check": cfg.grasp_check,
+            "hand": cfg.hand,
             "grasp": cfg.grasp,
             "hold_stiffness": cfg.hold_stiffness,
             "recess": cfg.recess,

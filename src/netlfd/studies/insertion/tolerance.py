@@ -80,7 +80,7 @@ GRIDS = {
 }
 RESULT_COLUMNS = (
     "task", "point", "value", "seed", "pose", "pose_seed", "success", "stop", "false_done", "duration_s",
-    "retries", "slips",
+    "retries", "slips", "grasp_lost",
 )  # fmt: skip
 
 
@@ -204,6 +204,7 @@ def run_tolerance_study(
             **{k: r["unit"][k] for k in ("seed", "pose", "pose_seed")},
             **{k: r["result"][k] for k in ("success", "stop", "false_done", "retries", "slips")},
             "duration_s": round(r["result"]["duration_s"], 3),
+            "grasp_lost": r["result"]["grasp_lost"],
         }
         for r in records
     ]

@@ -2,7 +2,8 @@
 
 Every method drives the same impedance controller within the same time limit. The robot stops on what it
 senses: oHMM-PA when its executor holds a final state in pose and wrench; an offline trajectory when it has
-been played to its end and the arm has held still for ``HOLD_TIME``; any method at the time limit. Only
+been played to its end and the arm has held still for ``HOLD_TIME``; the scripted demonstrator (the ceiling
+reference) when its script ends; any method at the time limit. Only
 then does the study ask the world whether the task is done; a stop on "done" that the world does not confirm
 is a false done.
 """
@@ -122,15 +123,25 @@ def required_turn(out: Path, task: str, seed: int, model) -> float:
 
 def policy_observation(k: int, obs):
     """The skill policy's :class:`~netlfd.skill.Observation` of a world's observation at period ``k``: the
-    TCP pose (base = world frame) as position + quaternion and the contact wrench, as a robot link gives
-    it (no measured velocity)."""
+    TCP pose (base = world frame) as position + quaternion, the contact wrench and the gripper's width, as a
+    robot link gives them (no measured velocity)."""
     from netlfd.skill import Observation
 
-    return Observation.from_pose(k, obs.tcp_pose, np.concatenate([obs.force_world, obs.torque_world]))
+    wrench = np.concatenate([obs.force_world, obs.torque_world])
+    return Observation.from_pose(k, obs.tcp_pose, wrench, obs.gripper_width)
 
 
-def ohmm_settings(env, model, exact: bool, force: bool, spread: bool = False, turn: float = 0.0):
-    """The :class:`~netlfd.skill.ExecutorSettings` of an oHMM-PA trial in ``env``."""
+def ohmm_settings(
+    env,
+    model,
+    exact: bool,
+    force: bool,
+    spread: bool = False,
+    turn: float = 0.0,
+    grasp_check: bool = True,
+):
+    """The :class:`~netlfd.skill.ExecutorSettings` of an oHMM-PA trial in ``env`` (``grasp_check``: the
+    executor's default grasp-width tolerance, else none)."""
     from netlfd.online.executor import held_force_tolerance
     from netlfd.skill import ExecutorSettings
 
@@ -142,13 +153,14 @@ def ohmm_settings(env, model, exact: bool, force: bool, spread: bool = False, tu
         command_wrench=force,
         planner="exact" if exact else "greedy",
         coarse_covariance=coarse_covariance(env.params, model.means_.shape[1]) if spread else None,
+        executor_options={} if grasp_check else {"grasp_width_tol": None},
     )
 
 
-def _run_online(env, model, exact: bool, force: bool, spread: bool = False, turn: float = 0.0) -> dict:
+def _run_online(env, model, settings) -> dict:
     from netlfd.skill import OhmmPaPolicy
 
-    policy = OhmmPaPolicy(model, ohmm_settings(env, model, exact, force, spread, turn))
+    policy = OhmmPaPolicy(model, settings)
     obs = env.reset()
     offsets = final_yaw_offsets(env, model)
     k = 0
@@ -177,8 +189,9 @@ def _run_online(env, model, exact: bool, force: bool, spread: bool = False, turn
             "nearest_final_share": float(np.mean([n == nearest for _, _, n, _ in trace])) if trace else 0.0,
         }
     return facts | {
+        "grasp_lost": int(executor.grasp_lost_),
         "engaged_turn_deg": float(np.rad2deg(executor.engaged_turn_)),
-        "required_turn_deg": float(np.rad2deg(turn)),
+        "required_turn_deg": float(np.rad2deg(settings.required_turn)),
         "stop": stop,
         "retries": int(executor.retries_),
         "decisions": int(executor.decisions_),
@@ -205,6 +218,26 @@ def _run_offline(env, pose: np.ndarray, force: np.ndarray | None) -> dict:
     return {"stop": stop, "retries": 0, "decisions": 0}
 
 
+#: Random purpose of the ceiling's demonstrator (its person per trial: streams ``[seed, task_id, purpose,
+#: pose]``), apart from the demonstrations' (:data:`netlfd.envs.demonstrator.STREAM_PERSON`).
+STREAM_CEILING_PERSON = 12
+
+
+def _run_demonstrator(env, unit: dict) -> dict:
+    """The scripted demonstrator's one attempt in the trial's world (the ceiling reference): its script
+    from the bottleneck pose, as a demonstration is recorded, until it ends or the time limit passes."""
+    from netlfd.envs.demonstrator import HumanGuide, run_script
+    from netlfd.envs.tasks import TASKS
+
+    env.reset()
+    person = np.random.default_rng(
+        [unit["seed"], TASKS[unit["task"]].task_id, STREAM_CEILING_PERSON, unit["pose"]]
+    )
+    guide = HumanGuide(env, person, hand=unit.get("hand", "wobble"))
+    run_script(env, env.demo_script(guide))
+    return {"stop": "timeout" if env.timed_out() else "end", "retries": 0, "decisions": 0}
+
+
 def run_trial(unit: dict, out: str) -> dict:
     """One work unit: a trial of ``unit["method"]`` on ``unit["task"]`` at pose ``unit["pose_seed"]``.
 
@@ -216,7 +249,9 @@ def run_trial(unit: dict, out: str) -> dict:
         engaged in the part, :func:`required_turn`; missing: off, as units planned before it), ``grasp``
         and ``hold_stiffness`` (the hold, :mod:`netlfd.envs.grasp`; missing: the rigid part of older plans),
         ``recess`` (the screw's, :attr:`netlfd.envs.screw.ScrewParams.recess`; missing: the V-groove cross of
-        older plans), ``trial_world`` (optional: task parameter fields set in this trial's world only).
+        older plans), ``grasp_check`` (oHMM-PA's stop needs the gripper's width unchanged; missing: off, as
+        units planned before it), ``hand`` (the ``demonstrator`` reference's), ``trial_world`` (optional:
+        task parameter fields set in this trial's world only).
     out : str
         The results folder holding the trained models.
 
@@ -244,11 +279,15 @@ def run_trial(unit: dict, out: str) -> dict:
         model = load_keypoint_model(out, task, seed)
         # Units of an older plan carry no turn check: they stop as they did (the paper's final-state test).
         turn = required_turn(out, task, seed, model) if unit.get("turn_check", False) else 0.0
-        result = _run_online(
-            env, model, base.endswith("exact"), commands_wrench(task, method), base.endswith("coarse"), turn
-        )
+        exact, spread = base.endswith("exact"), base.endswith("coarse")
+        force = commands_wrench(task, method)
+        # Units of an older plan carry no grasp check: they stop as they did.
+        check = unit.get("grasp_check", False)
+        result = _run_online(env, model, ohmm_settings(env, model, exact, force, spread, turn, check))
     elif base in ("gmm10", "gmm49", "hsmm10"):
         result = _run_offline(env, *load_baseline(out, task, seed, method))
+    elif method == "demonstrator":
+        result = _run_demonstrator(env, unit)
     else:
         raise ValueError(f"unknown method {method!r}")
     success = bool(env.success())

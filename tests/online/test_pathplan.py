@@ -292,6 +292,42 @@ def test_no_path_keeps_the_current_state():
         PathPlanner(model(A, line_means(3)), [3], 1)
 
 
+def test_every_final_excluded_is_no_path():
+    # Graphs where both searches find a path; with each final state in the history (remembered as failed)
+    # both answer "no path" (the greedy search now before searching, as its exhausted search did after).
+    rng = np.random.default_rng(11)
+    with_path = 0
+    for _ in range(100):
+        n = int(rng.integers(4, 9))
+        A = random_graph(rng, n)
+        means = rng.normal(size=(n, 2))
+        finals = [int(f) for f in rng.choice(n, size=int(rng.integers(1, 3)), replace=False)]
+        sc = int(rng.choice(np.setdiff1d(np.arange(n), finals)))
+        m = int(rng.integers(1, 4))
+        for method in ("greedy", "exact"):
+            p = planner(A, means, finals, m=m, h=n, method=method)
+            with_path += bool(np.isfinite(p.plan(sc).score))
+            for f in finals:
+                p.remember(f)
+            got = p.plan(sc)
+            assert (got.next, got.score, got.length) == (sc, np.inf, 0)
+    assert with_path > 100
+
+
+def test_decide_is_plan_then_commit():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        n = int(rng.integers(4, 9))
+        A = random_graph(rng, n)
+        means = rng.normal(size=(n, 2))
+        finals = rng.choice(n, size=int(rng.integers(1, 3)), replace=False)
+        one, two = planner(A, means, finals, m=2, h=4), planner(A, means, finals, m=2, h=4)
+        for sc in rng.integers(0, n, size=6):
+            want = one.decide(int(sc))
+            assert two.commit(two.plan(int(sc))) == want
+            assert two.history == one.history and two.last_decision_ == one.last_decision_
+
+
 def test_leaving_a_final_state_searches_the_other_finals():
     A = np.zeros((5, 5))
     A[0, 1], A[0, 2] = 0.5, 0.5

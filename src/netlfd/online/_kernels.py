@@ -109,6 +109,17 @@ def greedy_plan(
     n_states = transmat.shape[0]
     excluded = excluded_in.copy()
     excluded[start] = True
+    # No path can end in a final state that may not be entered, so with every final state excluded (the
+    # executor's history holding each as failed) the answer is "no path" without the search, which would
+    # spend its whole budget of expansions on every first candidate before giving it (17 ms a call in a
+    # gear trial, 129 states and M = 40: more than the 10 ms decision step it is made in).
+    enterable = False
+    for i in range(n_states):
+        if is_final[i] and not excluded[i]:
+            enterable = True
+            break
+    if not enterable:
+        return -1, np.inf, 0
     first_idx = np.empty(m, np.int64)
     first_prob = np.empty(m, np.float64)
     n_first = candidates(

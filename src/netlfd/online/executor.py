@@ -372,9 +372,13 @@ class OnlineExecutor:
         if unturned and self.remember_failed_finals:
             self.planner.remember(current)
         leave = final and (unturned or not self._reached(d, current))
-        if self.remember_failed_finals and not np.isfinite(self.planner.plan(current, leave).score):
+        # plan, then commit the plan: PathPlanner.decide's decision without its second search of the same
+        # graph under the same history
+        decision = self.planner.plan(current, leave)
+        if self.remember_failed_finals and not np.isfinite(decision.score):
             self.planner.forget_finals()  # every final state failed once: all may be tried again
-        self._target = self.planner.decide(current, leave)
+            decision = self.planner.plan(current, leave)
+        self._target = self.planner.commit(decision)
         self.decisions_ += 1
         self.trace_.append((self._time, current, self._target, outcome))
         self.plans_.append(self.planner.last_decision_)

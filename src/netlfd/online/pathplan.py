@@ -311,7 +311,15 @@ class PathPlanner:
 
     def decide(self, current: int, leave_final: bool = False) -> int:
         """One decision from a known current state: plan, then record s_c and s_n in the history."""
-        decision = self.plan(current, leave_final)
+        return self.commit(self.plan(current, leave_final))
+
+    def commit(self, decision: PlanDecision) -> int:
+        """Record a decision of :meth:`plan` made under the present history: s_c and s_n go into the
+        history, the decision becomes ``last_decision_``; returns s_n.
+
+        For a caller that has already planned to look at the score (the executor tests whether any path is
+        left): committing that plan is :meth:`decide` without searching the same graph a second time.
+        """
         self._push(decision.current)
         self._push(decision.next)
         self.last_decision_ = decision

@@ -6,12 +6,26 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from netlfd.data.frames import matrix_to_euler_xyz, matrix_to_quaternion, quaternion_to_matrix
+from netlfd.data.frames import (
+    euler_xyz_to_matrix,
+    matrix_to_euler_xyz,
+    matrix_to_quaternion,
+    quaternion_to_matrix,
+)
 
 
 def _former_euler(r):
     ry = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
     return np.array([np.arctan2(r[2, 1], r[2, 2]), ry, np.arctan2(r[1, 0], r[0, 0])])
+
+
+def _former_euler_matrix(angles):
+    cx, cy, cz = np.cos(angles[:3])
+    sx, sy, sz = np.sin(angles[:3])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
 
 
 def _former_quaternion(r):
@@ -65,6 +79,8 @@ def test_conversions_equal_the_former_code_bit_for_bit():
         assert np.array_equal(q, _former_quaternion(r))
         noisy = q * (1.0 + 1e-5)
         assert np.array_equal(quaternion_to_matrix(noisy), _former_matrix(noisy))
+        angles = _former_euler(r)
+        assert np.array_equal(euler_xyz_to_matrix(angles), _former_euler_matrix(angles))
 
 
 def test_euler_of_a_clipped_entry_and_nan_as_before():

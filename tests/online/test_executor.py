@@ -108,6 +108,45 @@ def test_executor_output_and_validation(model):
         ex.reset(np.eye(3))
 
 
+def test_world_target_is_the_bottleneck_times_the_state_pose_at_every_step(model):
+    # Computed once per target and handed out as copies: every step's pose_world is the product bit for
+    # bit, whatever a caller does to an earlier one or to the pose it passed to reset.
+    from netlfd.data.frames import euler_xyz_to_matrix, make_pose
+
+    planner = PathPlanner(model, model.final_states_, model.n_demos_)
+    ex = OnlineExecutor(planner)
+    bottleneck = make_pose(np.array([0.5, -0.1, 0.3]), euler_xyz_to_matrix(np.array([3.0, 0.1, -0.4])))
+    passed = bottleneck.copy()
+    ex.reset(passed)
+    passed[:3, 3] += 1.0
+    world = pw.PointWorld([pw.LEFT_WALL])
+    obs = world.reset()
+    states = set()
+    for _ in range(600):
+        c = ex.step(obs)
+        want = bottleneck @ make_pose(c.pose[:3], euler_xyz_to_matrix(c.pose[3:6]))
+        assert np.array_equal(c.pose_world, want)
+        c.pose_world[:] = np.nan
+        states.add(c.state)
+        obs = world.step(c.pose)
+    assert len(states) > 2
+
+
+def test_rotation_error_and_norm_as_numpy_computes_them():
+    from netlfd.data.frames import euler_xyz_to_matrix
+    from netlfd.online.executor import _norm, _rotation_error
+
+    rng = np.random.default_rng(3)
+    pairs = [rng.uniform(-3.0, 3.0, (2, 3)) for _ in range(2000)]
+    pairs += [np.array([a, a]) for a in rng.uniform(-3.0, 3.0, (200, 3))]  # the trace rounds past 3
+    for a, b in pairs:
+        rel = euler_xyz_to_matrix(a).T @ euler_xyz_to_matrix(b)
+        former = float(np.arccos(np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)))
+        assert _rotation_error(a, b) == former
+        assert _norm(a - b) == float(np.linalg.norm(a - b))
+    assert np.isnan(_rotation_error(np.array([np.nan, 0.0, 0.0]), np.zeros(3)))
+
+
 def test_keypoints_are_few_compared_to_samples(demos):
     kp = extract_keypoints(demos)
     assert 5 < kp.n_points < 40

@@ -43,8 +43,10 @@ def euler_xyz_to_matrix(angles: np.ndarray) -> np.ndarray:
     step: 19 % less time per call than composing :func:`rot_z`, :func:`rot_y`, :func:`rot_x` (measured
     here), with the same matrices bit for bit.
     """
-    cx, cy, cz = np.cos(angles[:3])
-    sx, sy, sz = np.sin(angles[:3])
+    # numpy's sines and cosines (its vectorised loops, whose last bit may differ from math's), taken out as
+    # Python floats: arrays build from those faster than from numpy scalars
+    cx, cy, cz = np.cos(angles[:3]).tolist()
+    sx, sy, sz = np.sin(angles[:3]).tolist()
     rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
     ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
     rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])

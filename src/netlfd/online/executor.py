@@ -195,10 +195,19 @@ def demonstrated_turn(
     return float(np.sign(turns[0]) * (np.min(np.abs(turns)) - rotation_tol))
 
 
+def _norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a real vector, the same value: its own arithmetic (the square root of the dot
+    product) without its dispatch and checks, which cost more than the norm of a 3-vector."""
+    return float(np.sqrt(v.dot(v)))
+
+
 def _rotation_error(a: np.ndarray, b: np.ndarray) -> float:
     """Angle between the orientations of two Euler-angle vectors, rad."""
     rel = euler_xyz_to_matrix(a).T @ euler_xyz_to_matrix(b)
-    return float(np.arccos(np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)))
+    # clipped by comparison, not np.clip on a scalar: the same value (NaN passes through) at a fraction of
+    # the cost (the executor tests a reached target every step)
+    c = (rel.trace() - 1.0) / 2.0
+    return float(np.arccos(-1.0 if c < -1.0 else (1.0 if c > 1.0 else c)))
 
 
 class OnlineExecutor:
@@ -288,7 +297,9 @@ class OnlineExecutor:
     def reset(self, bottleneck_pose: np.ndarray | None = None) -> None:
         """Start a run at the bottleneck pose (4x4 world pose of the bottleneck frame, optional)."""
         if bottleneck_pose is not None:
-            bottleneck_pose = np.asarray(bottleneck_pose, dtype=np.float64)
+            # a copy: the run's targets in the world are computed once per decision (_world_target) from
+            # the pose as it was here
+            bottleneck_pose = np.array(bottleneck_pose, dtype=np.float64)
             if bottleneck_pose.shape != (4, 4):
                 raise ValueError(f"bottleneck_pose must be a (4, 4) pose, got {bottleneck_pose.shape}")
         self.bottleneck_pose = bottleneck_pose
@@ -298,6 +309,7 @@ class OnlineExecutor:
         self._still_time = 0.0
         self._held_time = 0.0
         self._previous: np.ndarray | None = None
+        self._world: tuple[int, np.ndarray | None, np.ndarray] | None = None
         self.retries_ = 0
         self.decisions_ = 0
         self.done_ = False
@@ -317,18 +329,36 @@ class OnlineExecutor:
     def _speeds(self, d: np.ndarray, velocity: np.ndarray | None) -> tuple[float, float]:
         if velocity is not None:
             v = np.asarray(velocity, dtype=np.float64)
-            return float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:6]))
+            return _norm(v[:3]), _norm(v[3:6])
         if self._previous is None:
             return np.inf, np.inf
         diff = (d - self._previous) / self.dt
-        return float(np.linalg.norm(diff[:3])), float(np.linalg.norm(diff[3:6]))
+        return _norm(diff[:3]), _norm(diff[3:6])
 
     def _reached(self, d: np.ndarray, state: int) -> bool:
         goal = self.planner.means[state]
         return bool(
-            np.linalg.norm(d[:3] - goal[:3]) < self.position_tol
+            _norm(d[:3] - goal[:3]) < self.position_tol
             and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
         )
+
+    def _world_target(self) -> np.ndarray:
+        """The target state's pose in the world frame (the bottleneck pose times its mean's pose), (4, 4).
+
+        Computed once per target and kept until the next decision (or ``reset``): every step between two
+        decisions commands the same pose, and its Euler angles' matrix and the product cost more than the
+        rest of the step.
+        """
+        cached = self._world
+        if cached is not None and cached[0] == self._target and cached[1] is self.bottleneck_pose:
+            return cached[2]
+        pose = self.planner.means[self._target, :6]
+        local = np.eye(4)
+        local[:3, :3] = euler_xyz_to_matrix(pose[3:6])
+        local[:3, 3] = pose[:3]
+        world = self.bottleneck_pose @ local
+        self._world = (self._target, self.bottleneck_pose, world)
+        return world
 
     def turned_enough(self) -> bool:
         """Whether the run has turned the part as far as ``required_turn`` asks."""
@@ -348,7 +378,7 @@ class OnlineExecutor:
         tol = np.full(3, self.force_tol)
         if self.force_std is not None:
             tol = np.maximum(tol, 3.0 * self.force_std[state])
-        return bool(np.all(np.abs(d[6:9] - goal[6:9]) <= tol))
+        return bool((np.abs(d[6:9] - goal[6:9]) <= tol).all())
 
     def _decide(self, d: np.ndarray, outcome: str) -> None:
         if outcome == "stuck" and self._target is not None:
@@ -397,7 +427,7 @@ class OnlineExecutor:
         """
         d = np.asarray(getattr(observation, "d", observation), dtype=np.float64)
         velocity = getattr(observation, "tcp_velocity", None)
-        if d.shape != (self.planner.means.shape[1],) or not np.all(np.isfinite(d)):
+        if d.shape != (self.planner.means.shape[1],) or not np.isfinite(d).all():
             raise ValueError(f"observation d must be a finite 9-vector, got {d!r}")
         lin, ang = self._speeds(d, velocity)
         width = getattr(observation, "gripper_width", None)
@@ -435,12 +465,7 @@ class OnlineExecutor:
         goal = self.planner.means[self._target]
         pose = goal[:6].copy()
         wrench = -goal[6:9].copy() if self.force_feedforward and goal.shape[0] >= 9 else None
-        world = None
-        if self.bottleneck_pose is not None:
-            local = np.eye(4)
-            local[:3, :3] = euler_xyz_to_matrix(pose[3:6])
-            local[:3, 3] = pose[:3]
-            world = self.bottleneck_pose @ local
+        world = None if self.bottleneck_pose is None else self._world_target().copy()
         return ExecutorCommand(
             pose=pose, pose_world=world, wrench=wrench, state=self._target, done=self.done_
         )

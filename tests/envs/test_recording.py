@@ -3,6 +3,7 @@ external-wrench estimate's noise, decimation to the 100 Hz decision steps, the i
 
 import hashlib
 
+import mujoco
 import numpy as np
 import pytest
 from scipy import stats
@@ -115,6 +116,21 @@ def test_wrench_about_the_flange_moves_the_torque_by_the_lever_arm():
     assert np.linalg.norm(at_tcp[:3]) > 1.0
     np.testing.assert_array_equal(at_flange[:3], at_tcp[:3])
     np.testing.assert_array_equal(at_flange[3:], at_tcp[3:] + np.cross(arm, at_tcp[:3]))
+
+
+def test_panda_observation_velocity_is_the_tcp_jacobian_of_the_state():
+    """The TCP velocity of a Panda observation comes through the Jacobian the wrench estimate computed: the
+    one of the same site at the same state, as computing it again gives."""
+    env = _plug()
+    env.reset()
+    for t in _PUSH[:60]:
+        obs = env.step(t)
+    jac = np.zeros((6, env.model.nv))
+    mujoco.mj_jacSite(env.model, env.data, jac[:3], jac[3:], env.model.site("tcp").id)
+    twist = jac[:, :7] @ env.data.qvel[:7]
+    rot_t = env._bn_inv[:3, :3]
+    assert np.linalg.norm(twist) > 0.0
+    np.testing.assert_array_equal(obs.tcp_velocity, np.concatenate([rot_t @ twist[:3], rot_t @ twist[3:]]))
 
 
 def _hold(env, steps):

@@ -358,6 +358,8 @@ class InsertionEnv:
         names = GRASP_JOINTS if p.grasp == "friction" else ()
         self._grasp_qpos = np.array([self.model.joint(n).qposadr[0] for n in names], dtype=int)
         self._slip_size = np.array([SLIP_ANGLE, SLIP_SLIDE, SLIP_ANGLE])[: len(names)]
+        # (end, start) of a slip per slip joint as Python floats for _count_slip
+        self._slip_limits = [(size / 10, size) for size in self._slip_size.tolist()]
         self._ft = self.model.site("ft").id
         self._hand = self.model.body("hand").id
         self._force_adr = int(self.model.sensor("ft_force").adr[0])
@@ -613,8 +615,8 @@ class InsertionEnv:
         #: Slip events of the hold since ``reset`` (:data:`SLIP_ANGLE`, :data:`SLIP_SLIDE`).
         self.slips = 0
         self._slipping = False
-        self._grasp_last = self.data.qpos[self._grasp_qpos].copy()
-        self._grasp_rest = self._grasp_last.copy()
+        self._grasp_last = self.data.qpos[self._grasp_qpos].tolist()
+        self._grasp_rest = list(self._grasp_last)
         # Tare the sensor at rest, as one does before a recording: this removes its offset.
         self._ft_tare = self._sensor_tare()
         self.last_observation = self._record()
@@ -695,7 +697,9 @@ class InsertionEnv:
         rec = self._recorder
         q = rec.joint_angles(self.data)
         pos, rot = rec.tcp_pose(q)
-        return self._observe(rec.wrench_about_flange(self.data), make_pose(pos, rot), q)
+        wrench = rec.wrench_about_flange(self.data)
+        # the estimate's TCP Jacobian is the one of the velocity: the same site at the same state
+        return self._observe(wrench, make_pose(pos, rot), q, rec.jacobian)
 
     def _reference_path(self, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The controller's reference at each tick of this step, moving from the last one to ``goal`` (world,
@@ -716,12 +720,15 @@ class InsertionEnv:
 
     def _count_slip(self) -> None:
         """Count a slip event when a slip joint leaves the part's last rest by more than its slip size."""
-        q = self.data.qpos[self._grasp_qpos].copy()
+        # On Python floats (the joints' last and rest positions too): the same differences and comparisons
+        # as numpy's on these three values, without numpy's cost per call on tiny arrays (every 10 ms)
+        q = self.data.qpos[self._grasp_qpos].tolist()
+        limits = self._slip_limits
         if self._slipping:
-            if (np.abs(q - self._grasp_last) < self._slip_size / 10).all():
+            if all(abs(a - b) < end for a, b, (end, _) in zip(q, self._grasp_last, limits, strict=True)):
                 self._slipping = False
                 self._grasp_rest = q
-        elif (np.abs(q - self._grasp_rest) > self._slip_size).any():
+        elif any(abs(a - b) > start for a, b, (_, start) in zip(q, self._grasp_rest, limits, strict=True)):
             self.slips += 1
             self._slipping = True
         self._grasp_last = q
@@ -817,17 +824,24 @@ class InsertionEnv:
         return -np.concatenate([rot @ w[:3], rot @ w[3:]])
 
     def _observe(
-        self, wrench_world: np.ndarray, tcp: np.ndarray | None = None, q: np.ndarray | None = None
+        self,
+        wrench_world: np.ndarray,
+        tcp: np.ndarray | None = None,
+        q: np.ndarray | None = None,
+        jacobian: np.ndarray | None = None,
     ) -> Observation:
         """The observation of a contact wrench (world axes, torque about the flange), the TCP pose (default:
-        the simulator's) and the joint angles (default: the simulator's)."""
+        the simulator's) and the joint angles (default: the simulator's); ``jacobian``: the TCP Jacobian
+        (6, nv) at the present state if already computed (default: computed here)."""
         d = self.data
         if tcp is None:
             tcp = make_pose(d.site_xpos[self._tcp].copy(), d.site_xmat[self._tcp].reshape(3, 3).copy())
         rel = self._bn_inv @ tcp
         rot_bn_t = self._bn_inv[:3, :3]
-        mujoco.mj_jacSite(self.model, d, self._jac[:3], self._jac[3:], self._tcp)
-        twist = self._jac[:, :7] @ d.qvel[:7]
+        if jacobian is None:
+            mujoco.mj_jacSite(self.model, d, self._jac[:3], self._jac[3:], self._tcp)
+            jacobian = self._jac
+        twist = jacobian[:, :7] @ d.qvel[:7]
         vel = np.concatenate([rot_bn_t @ twist[:3], rot_bn_t @ twist[3:]])
         dvec = np.concatenate([pose_to_vector(rel), rot_bn_t @ wrench_world[:3]])
         return Observation(

@@ -104,9 +104,15 @@ def external_wrench(jacobian: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
     # numpy.linalg.pinv's own steps (its default cut-off, the same products in the same order, so the same
     # bits) without its wrappers' checks: this runs at every 10 ms decision of an insertion trial
     u, s, vt = np.linalg.svd(np.asarray(jacobian, dtype=float).T, full_matrices=False)
-    large = s > 1e-15 * s.max()
-    inverse = np.zeros_like(s)
-    np.divide(1.0, s, where=large, out=inverse)
+    # The singular values come in descending order, so s[0] is pinv's s.max(), and when the smallest passes
+    # the cut-off every one does and pinv's masked division is a plain 1 / s (a well-conditioned Jacobian,
+    # every call of a trial): the same values without building the mask and the zeroed output.
+    cutoff = 1e-15 * s[0]
+    if s[-1] > cutoff:
+        inverse = 1.0 / s
+    else:
+        inverse = np.zeros_like(s)
+        np.divide(1.0, s, where=s > cutoff, out=inverse)
     return (vt.T @ (inverse[:, None] * u.T)) @ np.asarray(tau_ext, dtype=float)
 
 
@@ -190,6 +196,13 @@ class PandaRecorder:
         mujoco.mj_jacSite(self.model, data, jacp, jacr, self.tcp_site)
         w = external_wrench(self._jac[:, :7], self.external_torques(data))
         return w + self.rng.normal(0.0, 1.0, 6) * self.noise
+
+    @property
+    def jacobian(self) -> np.ndarray:
+        """The TCP Jacobian (6, nv) of the state the last :meth:`wrench` read (linear rows first, world
+        axes): a world that needs it at the same state (the TCP's velocity) takes it from here instead of
+        computing it again. Overwritten by the next :meth:`wrench`."""
+        return self._jac
 
     def wrench_about_flange(self, data) -> np.ndarray:
         """:meth:`wrench` with the torque moved to the flange site (the origin the ideal recording's

@@ -22,6 +22,7 @@ gives the policy the same thing.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -59,7 +60,9 @@ FORCE_CHANNELS = ("fx", "fy", "fz")
 
 def _vec(v, n: int, what: str) -> np.ndarray:
     a = np.array(v, dtype=np.float64).ravel()
-    if a.shape != (n,) or not np.isfinite(a).all():
+    # finiteness on Python floats: np.isfinite(a).all()'s answer at a fifth of its cost on a few numbers
+    # (three vectors of every observation, every 10 ms)
+    if a.shape != (n,) or not all(map(math.isfinite, a.tolist())):
         raise ValueError(f"{what} must be {n} finite numbers, got {np.asarray(v).tolist()}")
     return a
 

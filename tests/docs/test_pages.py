@@ -3,6 +3,7 @@ files: each is made again here and compared byte for byte."""
 
 from __future__ import annotations
 
+import csv
 import json
 import shutil
 from pathlib import Path
@@ -135,3 +136,25 @@ def test_report_compares_with_the_run_it_replaces(tmp_path):
     assert render_page(tmp_path / "docs" / "insertion") == made
     res = runner.invoke(app, ["report", str(new), "--out", str(page), "--previous", str(tmp_path)])
     assert res.exit_code == 2 and "provenance.json" in res.output
+
+
+def test_a_tolerance_page_compares_by_the_swept_value_and_names_nested_config_fields(tmp_path):
+    """A tolerance study's results.csv has no method: the comparison goes by task and grid value, and a
+    field of its nested ``defaults`` that differs is named by its dotted path."""
+    old, new = tmp_path / "old", tmp_path / "new"
+    shutil.copytree(RESULTS / "insertion_tolerance_gear", old)
+    shutil.copytree(RESULTS / "insertion_tolerance_gear", new)
+    config = json.loads((new / "config.json").read_text())
+    config["config"]["defaults"]["lock"] = "made-up"
+    (new / "config.json").write_text(json.dumps(config))
+    rows = list(csv.DictReader(open(old / "results.csv")))
+    page = tmp_path / "docs" / "insertion_tolerance_gear.md"
+    res = CliRunner().invoke(app, ["report", str(new), "--out", str(page), "--previous", str(old)])
+    assert res.exit_code == 0, res.output
+    made = page.read_text()
+    assert "| task | value | previous | this run |" in made
+    for value in dict.fromkeys(r["value"] for r in rows):
+        won = [r["success"] == "1" for r in rows if r["value"] == value]
+        cell = f"{100 * sum(won) / len(won):.0f} % ({sum(won)}/{len(won)})"
+        assert f"| gear | {value} | {cell} | {cell} |" in made
+    assert '`defaults.lock`: "fixed" -> "made-up"' in made

@@ -381,22 +381,39 @@ def render_page(folder: str | Path) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _success_by(rows: list[dict[str, str]]) -> dict[tuple[str, str], tuple[int, int]]:
-    """(task, method) -> (successes, trials) of a results.csv with those columns."""
+#: The columns a results.csv's success is compared by, the first pair it has: a method per task (the
+#: insertion study), or a grid point's value per task (a tolerance study).
+_COMPARED_BY = (("task", "method"), ("task", "value"))
+
+
+def _compared_by(*tables: list[dict[str, str]]) -> tuple[str, str]:
+    """The pair of :data:`_COMPARED_BY` that every row of ``tables`` has."""
+    for pair in _COMPARED_BY:
+        if all(set(pair) <= set(r) for rows in tables for r in rows):
+            return pair
+    raise ValueError(f"results.csv has none of the column pairs {_COMPARED_BY} to compare runs by")
+
+
+def _success_by(rows: list[dict[str, str]], by: tuple[str, str]) -> dict[tuple[str, str], tuple[int, int]]:
+    """(the ``by`` columns' values) -> (successes, trials) of a results.csv's rows."""
     counts: dict[tuple[str, str], tuple[int, int]] = {}
     for r in rows:
-        k, n = counts.get((r["task"], r["method"]), (0, 0))
-        counts[(r["task"], r["method"])] = (k + (r["success"] in ("1", "True", "true")), n + 1)
+        key = (r[by[0]], r[by[1]])
+        k, n = counts.get(key, (0, 0))
+        counts[key] = (k + (r["success"] in ("1", "True", "true")), n + 1)
     return counts
 
 
-def _config_changes(old: dict, new: dict) -> list[str]:
-    """The top-level configuration fields whose values differ, as ``name: old -> new`` (missing: absent)."""
+def _config_changes(old: dict, new: dict, prefix: str = "") -> list[str]:
+    """The configuration fields whose values differ, as ``name: old -> new`` (missing: absent); fields that
+    are dictionaries on both sides are compared field by field (``defaults.grasp``)."""
     changes = []
     for key in sorted(set(old) | set(new)):
-        if old.get(key, "absent") != new.get(key, "absent"):
-            before, after = (json.dumps(c.get(key, "absent")) for c in (old, new))
-            changes.append(f"`{key}`: {before} -> {after}")
+        before, after = old.get(key, "absent"), new.get(key, "absent")
+        if isinstance(before, dict) and isinstance(after, dict):
+            changes += _config_changes(before, after, f"{prefix}{key}.")
+        elif before != after:
+            changes.append(f"`{prefix}{key}`: {json.dumps(before)} -> {json.dumps(after)}")
     return changes
 
 
@@ -406,7 +423,9 @@ def _previous_section(folder: Path) -> list[str]:
     old_cfg = json.loads((prev / "config.json").read_text()).get("config", {})
     new_cfg = json.loads((folder / "config.json").read_text()).get("config", {})
     old_run = read_provenance(prev)["runs"][0] if read_provenance(prev) else None
-    old, new = _success_by(_rows(prev, "results.csv")), _success_by(_rows(folder, "results.csv"))
+    old_rows, new_rows = _rows(prev, "results.csv"), _rows(folder, "results.csv")
+    by = _compared_by(old_rows, new_rows)
+    old, new = _success_by(old_rows, by), _success_by(new_rows, by)
     lines = [
         "## Compared with the previous run",
         "",
@@ -417,7 +436,7 @@ def _previous_section(folder: Path) -> list[str]:
         "",
         *[f"- {c}" for c in _config_changes(old_cfg, new_cfg)],
         "",
-        "| task | method | previous | this run |",
+        f"| {by[0]} | {by[1]} | previous | this run |",
         "|---|---|---|---|",
     ]
     for key in dict.fromkeys([*new, *old]):  # this run's order, then what only the previous ran

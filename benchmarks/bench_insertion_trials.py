@@ -37,7 +37,7 @@ def _trial(task: str, model, seconds: float) -> tuple[float, float, float]:
     """CPU s of one trial, of its 1 kHz loop, and the simulated s."""
     from netlfd.envs.tasks import TASKS, make_insertion_task
     from netlfd.studies.insertion.config import commands_wrench
-    from netlfd.studies.insertion.trials import _run_online
+    from netlfd.studies.insertion.trials import _run_online, ohmm_settings
 
     params = TASKS[task].params_class(time_limit_s=seconds)
     env = make_insertion_task(task, pose_seed=1, params=params)
@@ -52,7 +52,7 @@ def _trial(task: str, model, seconds: float) -> tuple[float, float, float]:
 
     env._run_ticks = timed
     t0 = time.process_time()
-    _run_online(env, model, exact=False, force=commands_wrench(task, "ohmm-pa"))
+    _run_online(env, model, ohmm_settings(env, model, exact=False, force=commands_wrench(task, "ohmm-pa")))
     return time.process_time() - t0, spent[0], env.time
 
 

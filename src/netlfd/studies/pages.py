@@ -162,16 +162,23 @@ def _rubber_band_headline(folder: Path) -> Headline:
 
 
 def _insertion_headline(folder: Path) -> Headline:
-    rows = [r for r in _rows(folder, "results.csv") if r["method"] == "ohmm-pa"]
+    every = _rows(folder, "results.csv")
+    rows = [r for r in every if r["method"] == "ohmm-pa"]
     tasks = list(dict.fromkeys(r["task"] for r in rows))
     paper = {"gear": 95, "plug": 95, "key": 90, "screw": 95}
-    rates = [
-        100.0 * float(np.mean([r["success"] in ("1", "True", "true") for r in rows if r["task"] == t]))
-        for t in tasks
-    ]
+
+    def rates(method_rows: list[dict]) -> str:
+        won = [[r["success"] in ("1", "True", "true") for r in method_rows if r["task"] == t] for t in tasks]
+        return " / ".join(f"{100.0 * np.mean(w):.0f}" for w in won)
+
+    ours = rates(rows) + " %"
+    # The ceiling reference beside it, where the run has it on every task (runs before it do not).
+    ceiling = [r for r in every if r["method"] == "demonstrator"]
+    if {r["task"] for r in ceiling} >= set(tasks):
+        ours += f" (the demonstrator at the same poses: {rates(ceiling)} %)"
     return Headline(
         f"oHMM-PA success ({' / '.join(tasks)})",
-        " / ".join(f"{v:.0f}" for v in rates) + " %",
+        ours,
         " / ".join(str(paper[t]) for t in tasks if t in paper) + " %",
     )
 

@@ -137,3 +137,15 @@ def test_an_ohmm_pa_start_outside_the_demonstrated_box_is_refused_unless_forced(
         app, ["deploy", str(FIXTURES / "gear.npz"), "--link", "sim", "--task", "gear", *far, "--force"]
     )
     assert res.exit_code == 0, res.output
+
+
+def test_the_sim_link_carries_the_insertion_worlds_gripper_width():
+    """The in-process link goes through the same gripper message as the ros2 link: the key's bow, 6 mm
+    between the pads, arrives as the observation's width."""
+    from netlfd.robot.sim import SimLink
+    from netlfd.robot.worlds import InsertionWorld
+
+    world = InsertionWorld("key", 3)
+    obs = SimLink(world).connect(1.0)
+    assert obs.gripper_width == world.observation().gripper_width
+    assert abs(obs.gripper_width - 0.006) < 1e-5

@@ -34,6 +34,36 @@ def test_cdr_bytes_equal_rosbags_serialiser(distro):
         assert type(sample).__idl_typename__.replace(".", "::") == f"{pkg}::msg::dds_::{name}_"
 
 
+@pytest.mark.parametrize("distro", m.DISTROS)
+def test_the_gripper_state_is_a_ros2_joint_state_on_the_wire(distro):
+    """sensor_msgs/JointState (sequences of strings and doubles): the same CDR bytes as rosbags', and back."""
+    ros_type = "sensor_msgs/msg/JointState"
+    ts = m.typestore(distro)
+    msg = m.gripper_message(42, 10_000_000, 0.0123)
+    msg = ts.types[ros_type](**{f: getattr(msg, f) for f in msg.__dataclass_fields__})
+    sample = ros2.to_idl(msg, ros_type, distro)
+    ours = bytes(sample.serialize())
+    assert ours == bytes(ts.serialize_cdr(msg, ros_type))
+    back = ros2.from_idl(type(sample).deserialize(ours), ros_type, distro)
+    assert list(back.name) == list(m.GRIPPER_JOINTS) and back.header == msg.header
+    assert np.array_equal(back.position, msg.position) and back.position.dtype == np.float64
+    assert m.width_of(back) == 0.0123
+
+
+def test_the_gripper_width_round_trips_and_a_foreign_joint_state_is_refused():
+    obs = Observation(7, [0.1, 0.2, 0.3], [0, 0, 0, 1], np.zeros(6), gripper_width=0.0061)
+    pns = 10_000_000
+    back = m.observation_from(*m.state_messages(obs, pns), pns, m.gripper_message(7, pns, 0.0061))
+    assert back.gripper_width == 0.0061  # halves of a float add up to it exactly
+    assert m.observation_from(*m.state_messages(obs, pns), pns).gripper_width is None
+    other = m.msg_type("sensor_msgs/msg/JointState")(
+        header=m.gripper_message(0, pns, 0.0).header, name=["elbow"], position=np.array([1.0]),
+        velocity=np.zeros(0), effort=np.zeros(0),
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="panda_finger_joint1"):
+        m.width_of(other)
+
+
 def test_topics_follow_ros2_conventions():
     assert ros2.dds_topic(m.STATE_POSE) == "rt/franka_robot_state_broadcaster/current_pose"
     topics = m.command_topics("my_controller")

@@ -173,3 +173,36 @@ def test_late_repeated_stale_and_early_commands_keep_the_robot_in_step(tmp_path,
     assert code == 0, err
     assert "(2 periods, 4 command periods received, 3 commands dropped)" in out
     assert [int(x["seq"]) for x in rows(tmp_path / "r.csv")] == [0, 1, 2]
+
+
+def test_the_ros2_link_gives_the_gripper_width_of_the_latest_gripper_state(domain_id):
+    """A gripper publishing at its own rate: each observation carries the latest width up to its period;
+    a robot without a gripper state gives none."""
+    from netlfd.robot import messages as m
+    from netlfd.robot.ros2 import GRIPPER_TYPE, POSE_TYPE, WRENCH_TYPE, Ros2Link
+
+    pns = 10_000_000
+    link = Ros2Link(0.01, domain_id)
+    p = link.p  # one DDS domain per process: the robot's writers share the link's participant
+    pose_w, wrench_w = p.writer(m.STATE_POSE, POSE_TYPE), p.writer(m.STATE_WRENCH, WRENCH_TYPE)
+    gripper_w = p.writer(m.GRIPPER_STATE, GRIPPER_TYPE)
+
+    def state(k, width=None):
+        if width is not None:
+            p.write(gripper_w, m.gripper_message(k, pns, width))
+        p.write(wrench_w, m.wrench_message(k, pns, "panda_link0", np.zeros(6)))
+        p.write(pose_w, m.pose_message(k, pns, "panda_link0", [0.3, 0.0, 0.4], [0, 0, 0, 1]))
+
+    try:
+        state(0)
+        assert link.connect(30.0).gripper_width is None
+        state(1, 0.006)
+        time.sleep(0.2)  # let the gripper's state arrive before its period's pose is taken
+        assert link.observe(5.0).gripper_width == 0.006
+        state(2)  # no new gripper state in this period: the latest one stands
+        assert link.observe(5.0).gripper_width == 0.006
+        state(4, 0.009)
+        time.sleep(0.2)
+        assert link.observe(5.0).gripper_width == 0.009
+    finally:
+        link.close()

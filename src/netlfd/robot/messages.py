@@ -17,6 +17,10 @@ Topics (ROS names; DDS topics are ``rt/`` + the name without its leading slash),
 ``<controller>/set_cartesian_stiffness``                         geometry_msgs/WrenchStamped (force:
                                                                  translational N/m, torque: rotational
                                                                  N m/rad)
+``/franka_gripper/joint_states``                                 sensor_msgs/JointState of the Franka Hand's
+                                                                 two finger joints, each at half the width
+                                                                 (optional: a robot without it gives no
+                                                                 gripper width)
 ``/netlfd/bottleneck_pose``                                      geometry_msgs/PoseStamped (transient local)
 ``/clock``                                                       rosgraph_msgs/Clock (simulated time)
 ===============================================================  ============================================
@@ -37,6 +41,8 @@ __all__ = [
     "DISTROS",
     "STATE_POSE",
     "STATE_WRENCH",
+    "GRIPPER_STATE",
+    "GRIPPER_JOINTS",
     "BOTTLENECK",
     "CLOCK",
     "DEFAULT_CONTROLLER",
@@ -49,6 +55,8 @@ __all__ = [
     "index_of",
     "pose_message",
     "wrench_message",
+    "gripper_message",
+    "width_of",
     "clock_message",
     "state_messages",
     "observation_from",
@@ -63,6 +71,10 @@ __all__ = [
 DISTROS = ("humble", "jazzy")
 STATE_POSE = "/franka_robot_state_broadcaster/current_pose"
 STATE_WRENCH = "/franka_robot_state_broadcaster/external_wrench_in_base_frame"
+#: The Franka Hand's state as franka_gripper publishes it (its node's namespace may differ on a lab's setup).
+GRIPPER_STATE = "/franka_gripper/joint_states"
+#: Its two finger joints; each finger's position is half the gap between them, m.
+GRIPPER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 BOTTLENECK = "/netlfd/bottleneck_pose"
 CLOCK = "/clock"
 DEFAULT_CONTROLLER = "cartesian_impedance_controller"
@@ -131,6 +143,36 @@ def wrench_message(k: int, period_ns: int, frame_id: str, wrench: np.ndarray):
     return msg_type("geometry_msgs/msg/WrenchStamped")(header=_header(k, period_ns, frame_id), wrench=body)
 
 
+def gripper_message(k: int, period_ns: int, width: float):
+    """sensor_msgs/JointState of the gripper's two fingers at a width (m): each finger at half of it."""
+    half = float(width) / 2.0
+    return msg_type("sensor_msgs/msg/JointState")(
+        header=_header(k, period_ns, ""),
+        name=list(GRIPPER_JOINTS),
+        position=np.array([half, half]),
+        velocity=np.zeros(0),
+        effort=np.zeros(0),
+    )
+
+
+def width_of(msg) -> float:
+    """The gap between the fingers (m) of a gripper JointState: the sum of its finger joints' positions.
+
+    Raises
+    ------
+    ValueError
+        When the message lacks a finger joint of :data:`GRIPPER_JOINTS` or a position for it.
+    """
+    names, position = list(msg.name), np.asarray(msg.position, dtype=np.float64)
+    missing = [j for j in GRIPPER_JOINTS if j not in names]
+    if missing or len(position) != len(names):
+        raise ValueError(
+            f"gripper state: expected positions of {list(GRIPPER_JOINTS)}, got names {names} and "
+            f"{len(position)} positions"
+        )
+    return float(sum(position[names.index(j)] for j in GRIPPER_JOINTS))
+
+
 def clock_message(k: int, period_ns: int):
     """rosgraph_msgs/Clock at period ``k``."""
     return msg_type("rosgraph_msgs/msg/Clock")(clock=stamp(k, period_ns))
@@ -174,8 +216,10 @@ def state_messages(observation: Observation, period_ns: int, frame_id: str = DEF
     )
 
 
-def observation_from(pose_msg, wrench_msg, period_ns: int) -> Observation:
-    """The policy's observation of the two state messages (the pose's stamp gives the period).
+def observation_from(pose_msg, wrench_msg, period_ns: int, gripper_msg=None) -> Observation:
+    """The policy's observation of the two state messages (the pose's stamp gives the period) and, when
+    given, the gripper's state (its width, :func:`width_of`; the gripper publishes at its own rate, so its
+    stamp is not compared).
 
     Raises
     ------
@@ -189,7 +233,8 @@ def observation_from(pose_msg, wrench_msg, period_ns: int) -> Observation:
         )
     position, orientation = pose_of(pose_msg)
     wrench = np.zeros(6) if wrench_msg is None else WRENCH_SIGN * _wrench_of(wrench_msg)
-    return Observation(k, position, orientation, wrench)
+    width = None if gripper_msg is None else width_of(gripper_msg)
+    return Observation(k, position, orientation, wrench, gripper_width=width)
 
 
 def command_messages(command: Command, period_ns: int, frame_id: str = DEFAULT_ROOT_FRAME):

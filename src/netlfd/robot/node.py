@@ -26,11 +26,13 @@ from netlfd.robot.messages import (
     CLOCK,
     DEFAULT_CONTROLLER,
     DEFAULT_ROOT_FRAME,
+    GRIPPER_STATE,
     STATE_POSE,
     STATE_WRENCH,
     clock_message,
     command_from,
     command_topics,
+    gripper_message,
     index_of,
     state_messages,
     transform_message,
@@ -86,7 +88,7 @@ def serve(
     ready : callable, optional
         Called once the first state is published (e.g. to print that the node is up).
     """
-    from netlfd.robot.ros2 import CLOCK_TYPE, POSE_TYPE, WRENCH_TYPE, Participant
+    from netlfd.robot.ros2 import CLOCK_TYPE, GRIPPER_TYPE, POSE_TYPE, WRENCH_TYPE, Participant
 
     # a period of a throwaway copy first: the compiled kernels load before the first state is published
     warm = InsertionWorld(task, pose_seed, time_limit)
@@ -97,6 +99,7 @@ def serve(
     p = Participant(domain_id, config)
     topics = command_topics(controller)
     pose_w, wrench_w = p.writer(STATE_POSE, POSE_TYPE), p.writer(STATE_WRENCH, WRENCH_TYPE)
+    gripper_w = p.writer(GRIPPER_STATE, GRIPPER_TYPE)
     clock_w = None if realtime else p.writer(CLOCK, CLOCK_TYPE, "clock")
     bn_w = p.writer(BOTTLENECK, POSE_TYPE, "latched")
     pose_r, wrench_r = p.reader(topics["pose"], POSE_TYPE), p.reader(topics["wrench"], WRENCH_TYPE)
@@ -109,6 +112,8 @@ def serve(
         pose, wrench = state_messages(obs, pns, frame_id)
         if clock_w is not None:
             p.write(clock_w, clock_message(obs.k, pns))
+        if obs.gripper_width is not None:  # before the pose: a link takes a period once its pose is there
+            p.write(gripper_w, gripper_message(obs.k, pns, obs.gripper_width))
         p.write(wrench_w, wrench)
         p.write(pose_w, pose)
 

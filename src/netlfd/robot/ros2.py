@@ -33,6 +33,7 @@ from netlfd.robot.messages import (
     CLOCK,
     DEFAULT_CONTROLLER,
     DEFAULT_ROOT_FRAME,
+    GRIPPER_STATE,
     STATE_POSE,
     STATE_WRENCH,
     command_messages,
@@ -59,11 +60,13 @@ __all__ = [
     "Ros2Link",
     "POSE_TYPE",
     "WRENCH_TYPE",
+    "GRIPPER_TYPE",
     "CLOCK_TYPE",
 ]
 
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
+GRIPPER_TYPE = "sensor_msgs/msg/JointState"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 INSTALL_HINT = "the ros2 link needs Cyclone DDS's Python binding: pip install 'netlfd[ros2]'"
 # Writers linger 50 ms (Cyclone's default: 1 s) when leaving for a dead reader's acknowledgements: a deploy
@@ -106,8 +109,8 @@ def idl_type(ros_type: str, distro: str = "humble"):
     Raises
     ------
     ValueError
-        For a field kind the link has no use for (arrays, sequences of messages are not needed by its
-        message types and are refused rather than guessed).
+        For a field kind the link has no use for (arrays and sequences of messages are not needed by its
+        message types and are refused rather than guessed; sequences of base types are, a JointState's).
     """
     require_cyclonedds()
     from cyclonedds.idl import make_idl_struct
@@ -135,6 +138,8 @@ def idl_type(ros_type: str, distro: str = "humble"):
             annotations[name] = base[detail[0]]
         elif kind == Nodetype.NAME:
             annotations[name] = idl_type(detail, distro)
+        elif kind == Nodetype.SEQUENCE and detail[0][0] == Nodetype.BASE and detail[0][1][0] in base:
+            annotations[name] = t.sequence[base[detail[0][1][0]]]
         else:
             raise ValueError(f"{ros_type}.{name}: field kind {kind!r} {detail!r} is not supported")
     return make_idl_struct(ros_type.split("/")[-1] + "_", dds_type_name(ros_type), annotations)
@@ -147,17 +152,35 @@ def to_idl(msg, ros_type: str, distro: str = "humble"):
     values = {}
     for name, (_kind, detail) in fields:
         v = getattr(msg, name)
-        values[name] = to_idl(v, detail, distro) if isinstance(detail, str) else v
+        if isinstance(detail, str):
+            v = to_idl(v, detail, distro)
+        elif isinstance(v, np.ndarray):  # rosbags holds a numeric sequence as an array, Cyclone as a list
+            v = v.tolist()
+        values[name] = v
     return cls(**values)
+
+
+#: numpy's type of each ROS base type, for rosbags' arrays of a numeric sequence.
+_NUMPY_OF = {
+    "bool": np.bool_, "float32": np.float32, "float64": np.float64, "int8": np.int8, "int16": np.int16,
+    "int32": np.int32, "int64": np.int64, "uint8": np.uint8, "uint16": np.uint16, "uint32": np.uint32,
+    "uint64": np.uint64,
+}  # fmt: skip
 
 
 def from_idl(sample, ros_type: str, distro: str = "humble"):
     """A Cyclone struct back as the rosbags message (the inverse of :func:`to_idl`)."""
+    from rosbags.typesys.base import Nodetype
+
     _consts, fields = typestore(distro).fielddefs[ros_type]
     values = {}
-    for name, (_kind, detail) in fields:
+    for name, (kind, detail) in fields:
         v = getattr(sample, name)
-        values[name] = from_idl(v, detail, distro) if isinstance(detail, str) else v
+        if isinstance(detail, str):
+            v = from_idl(v, detail, distro)
+        elif kind == Nodetype.SEQUENCE and detail[0][1][0] != "string":
+            v = np.array(v, dtype=_NUMPY_OF[detail[0][1][0]])
+        values[name] = v
     return msg_type(ros_type, distro)(**values)
 
 
@@ -299,6 +322,7 @@ class Ros2Link(RobotLink):
         self.state_topic = STATE_POSE
         self._pose_r = self.p.reader(STATE_POSE, POSE_TYPE)
         self._wrench_r = self.p.reader(STATE_WRENCH, WRENCH_TYPE)
+        self._gripper_r = self.p.reader(GRIPPER_STATE, GRIPPER_TYPE)
         self._clock_r = self.p.reader(CLOCK, CLOCK_TYPE, "clock")
         self._bn_r = self.p.reader(BOTTLENECK, POSE_TYPE, "latched")
         self._pose_w = self.p.writer(topics["pose"], POSE_TYPE)
@@ -307,11 +331,12 @@ class Ros2Link(RobotLink):
         self.lockstep = False
         self._poses: dict[int, object] = {}
         self._wrenches: dict[int, object] = {}
+        self._grippers: dict[int, object] = {}
         self._returned = -1
         self._last_arrival = None
         self._bottleneck = None
         self._stiffness = None
-        self.pose_seen = self.wrench_seen = False
+        self.pose_seen = self.wrench_seen = self.gripper_seen = False
         #: Host monotonic time (s) each state period first arrived (the benchmark's latency).
         self.arrivals: dict[int, float] = {}
 
@@ -326,21 +351,36 @@ class Ros2Link(RobotLink):
         for msg in self.p.take(self._wrench_r):
             self._wrenches[index_of(msg.header.stamp, self.period_ns)] = msg
             self.wrench_seen = True
+        for msg in self.p.take(self._gripper_r):
+            self._grippers[index_of(msg.header.stamp, self.period_ns)] = msg
+            self.gripper_seen = True
         if self.p.take(self._clock_r):
             self.lockstep = True
         for msg in self.p.take(self._bn_r):
             self._bottleneck = transform_of(msg)
 
     def _fresh(self):
-        ready = [k for k in self._poses if k > self._returned and k in self._wrenches]
+        # In lockstep a robot that publishes its gripper publishes it for every period (the node does):
+        # wait for it, so that both links see the same widths. Else the gripper has its own rate (30 Hz in
+        # franka_gripper): the latest state up to the period is the gripper's width then.
+        paired = self.lockstep and self.gripper_seen
+        ready = [
+            k
+            for k in self._poses
+            if k > self._returned and k in self._wrenches and (not paired or k in self._grippers)
+        ]
         if not ready:
             return None
         k = max(ready)
-        obs = observation_from(self._poses[k], self._wrenches[k], self.period_ns)
+        earlier = [j for j in self._grippers if j <= k]
+        gripper = self._grippers[max(earlier)] if earlier else None
+        obs = observation_from(self._poses[k], self._wrenches[k], self.period_ns, gripper)
         self._returned = k
         for d in (self._poses, self._wrenches):  # keep the maps small
             for old in [j for j in d if j <= k]:
                 del d[old]
+        for old in [j for j in earlier if j < max(earlier)]:
+            del self._grippers[old]
         return obs
 
     def observe(self, timeout_s: float = 0.0):

@@ -14,6 +14,7 @@ from netlfd.robot.messages import (
     DEFAULT_ROOT_FRAME,
     command_from,
     command_messages,
+    gripper_message,
     observation_from,
     state_messages,
     transform_message,
@@ -54,8 +55,11 @@ class SimLink(RobotLink):
         self.dropped = 0
 
     def _state(self) -> Observation:
-        pose, wrench = state_messages(self.world.observation(), self.period_ns, self.frame_id)
-        return observation_from(pose, wrench, self.period_ns)
+        obs = self.world.observation()
+        pose, wrench = state_messages(obs, self.period_ns, self.frame_id)
+        w = obs.gripper_width
+        gripper = None if w is None else gripper_message(obs.k, self.period_ns, w)
+        return observation_from(pose, wrench, self.period_ns, gripper)
 
     def connect(self, timeout_s: float) -> Observation:
         obs = self._state()

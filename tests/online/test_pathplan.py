@@ -181,13 +181,19 @@ def random_graph(rng, n, density=0.35):
     return A
 
 
+def random_problem(rng):
+    """A random planning problem: n states, transitions (n, n), 2-D means and one or two final states."""
+    n = int(rng.integers(4, 9))
+    A = random_graph(rng, n)
+    means = rng.normal(size=(n, 2))
+    finals = rng.choice(n, size=int(rng.integers(1, 3)), replace=False)
+    return n, A, means, finals
+
+
 def test_greedy_matches_the_spec_literal_reference_on_random_graphs():
     rng = np.random.default_rng(7)
     for _ in range(150):
-        n = int(rng.integers(4, 9))
-        A = random_graph(rng, n)
-        means = rng.normal(size=(n, 2))
-        finals = rng.choice(n, size=int(rng.integers(1, 3)), replace=False)
+        n, A, means, finals = random_problem(rng)
         sc = int(rng.choice(np.setdiff1d(np.arange(n), finals)))
         hist = [int(s) for s in rng.choice(np.setdiff1d(np.arange(n), finals), size=rng.integers(0, 3))]
         m = int(rng.integers(1, 4))
@@ -202,10 +208,7 @@ def test_greedy_matches_the_spec_literal_reference_on_random_graphs():
 def test_exact_matches_brute_force_shortest_paths():
     rng = np.random.default_rng(11)
     for _ in range(150):
-        n = int(rng.integers(4, 9))
-        A = random_graph(rng, n)
-        means = rng.normal(size=(n, 2))
-        finals = rng.choice(n, size=int(rng.integers(1, 3)), replace=False)
+        n, A, means, finals = random_problem(rng)
         sc = int(rng.choice(np.setdiff1d(np.arange(n), finals)))
         hist = [int(s) for s in rng.choice(np.setdiff1d(np.arange(n), finals), size=rng.integers(0, 3))]
         m = int(rng.integers(1, 4))
@@ -298,10 +301,8 @@ def test_every_final_excluded_is_no_path():
     rng = np.random.default_rng(11)
     with_path = 0
     for _ in range(100):
-        n = int(rng.integers(4, 9))
-        A = random_graph(rng, n)
-        means = rng.normal(size=(n, 2))
-        finals = [int(f) for f in rng.choice(n, size=int(rng.integers(1, 3)), replace=False)]
+        n, A, means, finals = random_problem(rng)
+        finals = [int(f) for f in finals]
         sc = int(rng.choice(np.setdiff1d(np.arange(n), finals)))
         m = int(rng.integers(1, 4))
         for method in ("greedy", "exact"):
@@ -317,10 +318,7 @@ def test_every_final_excluded_is_no_path():
 def test_decide_is_plan_then_commit():
     rng = np.random.default_rng(5)
     for _ in range(50):
-        n = int(rng.integers(4, 9))
-        A = random_graph(rng, n)
-        means = rng.normal(size=(n, 2))
-        finals = rng.choice(n, size=int(rng.integers(1, 3)), replace=False)
+        n, A, means, finals = random_problem(rng)
         one, two = planner(A, means, finals, m=2, h=4), planner(A, means, finals, m=2, h=4)
         for sc in rng.integers(0, n, size=6):
             want = one.decide(int(sc))

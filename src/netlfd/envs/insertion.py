@@ -357,9 +357,10 @@ class InsertionEnv:
         self._tip = self.model.site("part_tip").id
         names = GRASP_JOINTS if p.grasp == "friction" else ()
         self._grasp_qpos = np.array([self.model.joint(n).qposadr[0] for n in names], dtype=int)
-        self._slip_size = np.array([SLIP_ANGLE, SLIP_SLIDE, SLIP_ANGLE])[: len(names)]
-        # (end, start) of a slip per slip joint as Python floats for _count_slip
-        self._slip_limits = [(size / 10, size) for size in self._slip_size.tolist()]
+        # (end, start) of a slip per slip joint, as Python floats for _count_slip: a joint that moved by more
+        # than its slip size starts one, and it ends once the joint moves by less than a tenth of that a step
+        sizes = (SLIP_ANGLE, SLIP_SLIDE, SLIP_ANGLE)[: len(names)]
+        self._slip_limits = [(float(size) / 10, float(size)) for size in sizes]
         self._ft = self.model.site("ft").id
         self._hand = self.model.body("hand").id
         self._force_adr = int(self.model.sensor("ft_force").adr[0])

@@ -297,8 +297,8 @@ class OnlineExecutor:
     def reset(self, bottleneck_pose: np.ndarray | None = None) -> None:
         """Start a run at the bottleneck pose (4x4 world pose of the bottleneck frame, optional)."""
         if bottleneck_pose is not None:
-            # a copy: the run's targets in the world are computed once per decision (_world_target) from
-            # the pose as it was here
+            # a copy: the run's targets in the world are computed at each decision (_world_of) from the
+            # pose as it was here
             bottleneck_pose = np.array(bottleneck_pose, dtype=np.float64)
             if bottleneck_pose.shape != (4, 4):
                 raise ValueError(f"bottleneck_pose must be a (4, 4) pose, got {bottleneck_pose.shape}")
@@ -309,7 +309,7 @@ class OnlineExecutor:
         self._still_time = 0.0
         self._held_time = 0.0
         self._previous: np.ndarray | None = None
-        self._world: tuple[int, np.ndarray | None, np.ndarray] | None = None
+        self._target_world: np.ndarray | None = None
         self.retries_ = 0
         self.decisions_ = 0
         self.done_ = False
@@ -342,23 +342,16 @@ class OnlineExecutor:
             and _rotation_error(d[3:6], goal[3:6]) < self.rotation_tol
         )
 
-    def _world_target(self) -> np.ndarray:
-        """The target state's pose in the world frame (the bottleneck pose times its mean's pose), (4, 4).
-
-        Computed once per target and kept until the next decision (or ``reset``): every step between two
-        decisions commands the same pose, and its Euler angles' matrix and the product cost more than the
-        rest of the step.
-        """
-        cached = self._world
-        if cached is not None and cached[0] == self._target and cached[1] is self.bottleneck_pose:
-            return cached[2]
-        pose = self.planner.means[self._target, :6]
+    def _world_of(self, state: int) -> np.ndarray | None:
+        """A state's pose in the world frame (the bottleneck pose times its mean's pose), (4, 4); None
+        without a bottleneck pose."""
+        if self.bottleneck_pose is None:
+            return None
+        pose = self.planner.means[state, :6]
         local = np.eye(4)
         local[:3, :3] = euler_xyz_to_matrix(pose[3:6])
         local[:3, 3] = pose[:3]
-        world = self.bottleneck_pose @ local
-        self._world = (self._target, self.bottleneck_pose, world)
-        return world
+        return self.bottleneck_pose @ local
 
     def turned_enough(self) -> bool:
         """Whether the run has turned the part as far as ``required_turn`` asks."""
@@ -409,6 +402,9 @@ class OnlineExecutor:
             self.planner.forget_finals()  # every final state failed once: all may be tried again
             decision = self.planner.plan(current, leave)
         self._target = self.planner.commit(decision)
+        # Once per decision: every step until the next one commands this pose, and its Euler angles' matrix
+        # and the product cost more than the rest of a step.
+        self._target_world = self._world_of(self._target)
         self.decisions_ += 1
         self.trace_.append((self._time, current, self._target, outcome))
         self.plans_.append(self.planner.last_decision_)
@@ -465,7 +461,7 @@ class OnlineExecutor:
         goal = self.planner.means[self._target]
         pose = goal[:6].copy()
         wrench = -goal[6:9].copy() if self.force_feedforward and goal.shape[0] >= 9 else None
-        world = None if self.bottleneck_pose is None else self._world_target().copy()
+        world = None if self._target_world is None else self._target_world.copy()
         return ExecutorCommand(
             pose=pose, pose_world=world, wrench=wrench, state=self._target, done=self.done_
         )

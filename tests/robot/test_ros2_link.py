@@ -190,6 +190,11 @@ def test_the_ros2_link_gives_the_gripper_width_of_the_latest_gripper_state(domai
     def state(k, width=None):
         if width is not None:
             p.write(gripper_w, m.gripper_message(k, pns, width))
+            deadline = time.monotonic() + 30.0
+            while k not in link._grippers:  # received before its period's pose is published
+                assert time.monotonic() < deadline, f"no gripper state {k}"
+                link._poll()
+                time.sleep(0.001)
         p.write(wrench_w, m.wrench_message(k, pns, "panda_link0", np.zeros(6)))
         p.write(pose_w, m.pose_message(k, pns, "panda_link0", [0.3, 0.0, 0.4], [0, 0, 0, 1]))
 
@@ -197,12 +202,10 @@ def test_the_ros2_link_gives_the_gripper_width_of_the_latest_gripper_state(domai
         state(0)
         assert link.connect(30.0).gripper_width is None
         state(1, 0.006)
-        time.sleep(0.2)  # let the gripper's state arrive before its period's pose is taken
         assert link.observe(5.0).gripper_width == 0.006
         state(2)  # no new gripper state in this period: the latest one stands
         assert link.observe(5.0).gripper_width == 0.006
         state(4, 0.009)
-        time.sleep(0.2)
         assert link.observe(5.0).gripper_width == 0.009
     finally:
         link.close()

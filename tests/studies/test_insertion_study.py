@@ -261,3 +261,50 @@ def test_the_demonstrator_reference_runs_its_script_at_a_trial_pose(task, tmp_pa
     result = run_trial(unit, str(tmp_path))
     assert result["stop"] == "end" and result["success"] == 1 and result["false_done"] == 0
     assert not any(tmp_path.iterdir())  # nothing read or written
+
+
+@pytest.mark.parametrize("grasp", ["rigid", "friction"])
+def test_a_trial_records_where_the_part_sat_in_the_hand(grasp, tmp_path):
+    """``part_offset`` is the hold's turn, slide and pivot at the stop: nothing with the part fixed in the
+    hand; with the fingers' hold, within the joints' travel."""
+    from netlfd.studies.insertion.study import part_columns
+    from netlfd.studies.insertion.trials import run_trial
+
+    (unit,) = plan_units(tiny(tasks=["plug"], methods=["demonstrator"], time_limit_s=None, grasp=grasp))
+    result = run_trial(unit, str(tmp_path))
+    turn, slide, pivot = result["part_offset"]
+    if grasp == "rigid":
+        assert result["part_offset"] == [0.0, 0.0, 0.0] and result["slips"] == 0
+        assert part_columns(result) == {"part_turn_deg": 0.0, "part_slide_mm": 0.0}
+    else:
+        assert abs(slide) <= 0.02 and abs(pivot) <= 0.5 and np.isfinite(turn)
+
+
+def test_part_columns_in_the_tables_units_and_blank_for_older_units():
+    from netlfd.studies.insertion.study import part_columns
+
+    assert part_columns({"part_offset": [np.pi / 2, -0.0032, 0.1]}) == {
+        "part_turn_deg": 90.0,
+        "part_slide_mm": -3.2,
+    }
+    assert part_columns({}) == {"part_turn_deg": "", "part_slide_mm": ""}
+
+
+def test_failure_modes_name_how_far_the_part_slid_in_the_hand():
+    """Per failure mode, the slides of its trials that reached a slip event's size (0.05 mm); none for
+    smaller ones or rows of units recorded before the column."""
+    from netlfd.studies.insertion.report import _failures
+
+    def row(pose, slide):
+        return {"task": "plug", "method": "ohmm-pa", "seed": 0, "pose": pose, "coarse": "gaussian",
+                "success": 0, "stop": "done", "part_slide_mm": slide}  # fmt: skip
+
+    rows = [row(0, -3.2), row(1, -1.14), row(2, -0.01), row(3, "")]
+    progress = {(r["task"], r["method"], r["seed"], r["pose"], r["coarse"]): {"depth": 0.0159} for r in rows}
+    (line,) = _failures(rows, progress, ["plug"], ["ohmm-pa"])
+    assert line == (
+        "- **plug / ohmm-pa** (4 failed): pins not home; false done x4 (in 2 of them the part had slid "
+        "1.1-3.2 mm along the tool axis in the hand)"
+    )
+    (line,) = _failures(rows[2:], progress, ["plug"], ["ohmm-pa"])
+    assert line == "- **plug / ohmm-pa** (2 failed): pins not home; false done x2"

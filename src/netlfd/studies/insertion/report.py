@@ -209,10 +209,26 @@ def _failures(rows, progress, tasks, methods) -> list[str]:
             failed = [r for r in rows if r["task"] == task and r["method"] == method and not r["success"]]
             if not failed:
                 continue
-            modes = Counter(failure_mode(task, r["stop"], progress[_key(r)]) for r in failed)
-            ranked = "; ".join(f"{mode} x{n}" for mode, n in modes.most_common())
-            lines.append(f"- **{task} / {method}** ({len(failed)} failed): {ranked}")
+            by_mode: dict[str, list[dict]] = {}
+            for r in failed:
+                by_mode.setdefault(failure_mode(task, r["stop"], progress[_key(r)]), []).append(r)
+            ranked = sorted(by_mode.items(), key=lambda item: -len(item[1]))
+            text = "; ".join(f"{mode} x{len(mine)}{_slid(mine)}" for mode, mine in ranked)
+            lines.append(f"- **{task} / {method}** ({len(failed)} failed): {text}")
     return lines
+
+
+def _slid(rows: list[dict]) -> str:
+    """How far the part had slid along the tool axis in the hand at these trials' stops, where one slid a
+    slip event's size or more (:data:`netlfd.envs.insertion.SLIP_SLIDE`); else nothing."""
+    from netlfd.envs.insertion import SLIP_SLIDE
+
+    slides = [abs(float(r["part_slide_mm"])) for r in rows if r.get("part_slide_mm", "") != ""]
+    slid = sorted(s for s in slides if s >= 1e3 * SLIP_SLIDE)
+    if not slid:
+        return ""
+    span = f"{slid[0]:.2g} mm" if len(slid) == 1 else f"{slid[0]:.2g}-{slid[-1]:.2g} mm"
+    return f" (in {len(slid)} of them the part had slid {span} along the tool axis in the hand)"
 
 
 def _estimates(rows, tasks, methods) -> list[str]:

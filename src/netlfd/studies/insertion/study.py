@@ -29,12 +29,12 @@ from netlfd.studies.insertion.report import write_report
 from netlfd.studies.insertion.trials import run_trial
 from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
-__all__ = ["RESULT_COLUMNS", "plan_units", "prepare_task", "run_insertion_study"]
+__all__ = ["RESULT_COLUMNS", "part_columns", "plan_units", "prepare_task", "run_insertion_study"]
 
 RESULT_COLUMNS = (
     "task", "method", "seed", "pose", "pose_seed", "coarse", "success", "stop", "false_done", "duration_s",
-    "retries", "slips", "grasp_lost", "coarse_dx_mm", "coarse_dy_mm", "coarse_dyaw_deg", "distinct_current",
-    "nearest_final_share", "nearest_final_yaw_deg",
+    "retries", "slips", "part_turn_deg", "part_slide_mm", "grasp_lost", "coarse_dx_mm", "coarse_dy_mm",
+    "coarse_dyaw_deg", "distinct_current", "nearest_final_share", "nearest_final_yaw_deg",
 )  # fmt: skip
 #: Facts of oHMM-PA's run per trial (blank for the other methods; the yaw facts also where yaw does not
 #: decide): its grasp check and state estimate.
@@ -162,6 +162,7 @@ def run_insertion_study(
         {k: r["unit"][k] for k in ("task", "method", "seed", "pose", "pose_seed", "coarse")}
         | {k: r["result"][k] for k in ("success", "stop", "false_done", "retries", "slips")}
         | {"duration_s": round(r["result"]["duration_s"], 3)}
+        | part_columns(r["result"])
         | _coarse_columns(r["result"]["coarse_error"])
         | {k: _rounded(r["result"].get(k, "")) for k in _ONLINE_FACTS}
         for r in records
@@ -184,6 +185,19 @@ def run_insertion_study(
 
 def _rounded(value):
     return round(value, 4) if isinstance(value, float) else value
+
+
+def part_columns(result: dict) -> dict:
+    """Where the held part sat in the hand at a trial's stop, in the results table's units: ``part_turn_deg``
+    (about the tool axis) and ``part_slide_mm`` (along it, negative: back into the hand); blank for a unit
+    run before the trial recorded it."""
+    offset = result.get("part_offset")
+    if offset is None:
+        return {"part_turn_deg": "", "part_slide_mm": ""}
+    return {
+        "part_turn_deg": round(float(np.rad2deg(offset[0])), 3),
+        "part_slide_mm": round(1e3 * offset[1], 3),
+    }
 
 
 def _coarse_columns(error: list[float]) -> dict:

@@ -28,7 +28,7 @@ import numpy as np
 
 from netlfd.studies.insertion.config import POSES_PER_SEED, InsertionStudyConfig
 from netlfd.studies.insertion.report import wilson
-from netlfd.studies.insertion.study import plan_units, prepare_task
+from netlfd.studies.insertion.study import part_columns, plan_units, prepare_task
 from netlfd.studies.insertion.trials import run_trial
 from netlfd.studies.runner import prepare_folder, run_units, write_csv
 
@@ -80,7 +80,7 @@ GRIDS = {
 }
 RESULT_COLUMNS = (
     "task", "point", "value", "seed", "pose", "pose_seed", "success", "stop", "false_done", "duration_s",
-    "retries", "slips", "grasp_lost",
+    "retries", "slips", "part_turn_deg", "part_slide_mm", "grasp_lost",
 )  # fmt: skip
 
 
@@ -204,6 +204,7 @@ def run_tolerance_study(
             **{k: r["unit"][k] for k in ("seed", "pose", "pose_seed")},
             **{k: r["result"][k] for k in ("success", "stop", "false_done", "retries", "slips")},
             "duration_s": round(r["result"]["duration_s"], 3),
+            **part_columns(r["result"]),
             "grasp_lost": r["result"]["grasp_lost"],
         }
         for r in records

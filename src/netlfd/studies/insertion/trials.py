@@ -260,7 +260,9 @@ def run_trial(unit: dict, out: str) -> dict:
     dict
         ``success`` (0/1, the world's verdict when the robot stopped), ``stop`` ("done", "end" or
         "timeout"), ``false_done``, ``duration_s`` (of the fine phase), ``retries``, ``decisions``, ``slips``
-        (slip events of the hold, 0 with the rigid grasp), the
+        (slip events of the hold, 0 with the rigid grasp), ``part_offset`` (where the part sat in the hand
+        at the stop: turn about the tool axis rad, slide along it m, pivot about the grasp axis rad; zeros
+        with the rigid grasp), the
         world's ``progress``, for oHMM-PA its decision ``trace``, and the bottleneck's ``coarse_error``
         [dx m, dy m, dyaw rad] (the Gaussian draw, or where the visual coarse stage stopped, with its
         ``coarse_*`` facts of :func:`~netlfd.studies.insertion.coarse.run_visual_coarse_stage`).
@@ -294,6 +296,7 @@ def run_trial(unit: dict, out: str) -> dict:
     result.update(
         success=int(success),
         slips=int(env.slips),
+        part_offset=[float(v) for v in env.grasp_offset()],
         false_done=int(result["stop"] == "done" and not success),
         duration_s=float(env.time),
         progress={k: float(v) for k, v in env.progress().items()},

@@ -63,7 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from netlfd.data.frames import euler_xyz_to_matrix
+from netlfd.data.frames import euler_xyz_to_matrix, vector_to_pose
 from netlfd.online.pathplan import PathPlanner, PlanDecision
 
 __all__ = [
@@ -347,11 +347,7 @@ class OnlineExecutor:
         without a bottleneck pose."""
         if self.bottleneck_pose is None:
             return None
-        pose = self.planner.means[state, :6]
-        local = np.eye(4)
-        local[:3, :3] = euler_xyz_to_matrix(pose[3:6])
-        local[:3, 3] = pose[:3]
-        return self.bottleneck_pose @ local
+        return self.bottleneck_pose @ vector_to_pose(self.planner.means[state, :6])
 
     def turned_enough(self) -> bool:
         """Whether the run has turned the part as far as ``required_turn`` asks."""

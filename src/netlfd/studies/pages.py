@@ -90,6 +90,11 @@ def _rows(folder: Path, name: str) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def _succeeded(row: dict[str, str]) -> bool:
+    """Whether a results.csv row's ``success`` is true (written 1, True or true)."""
+    return row["success"] in ("1", "True", "true")
+
+
 def _mean(rows: list[dict[str, str]], column: str, **where: str) -> float:
     values = [float(r[column]) for r in rows if all(r[k] == v for k, v in where.items())]
     if not values:
@@ -149,7 +154,7 @@ def _rubber_band_headline(folder: Path) -> Headline:
         by: dict[str, list[float]] = {}
         for r in rows:
             if r["method"] == method:
-                by.setdefault(r["participant"], []).append(float(r["success"] in ("1", "True", "true")))
+                by.setdefault(r["participant"], []).append(float(_succeeded(r)))
         if not by:
             raise ValueError(f"{folder}/results.csv has no rows of {method}")
         return 100.0 * float(np.mean([np.mean(v) for v in by.values()]))
@@ -168,7 +173,7 @@ def _insertion_headline(folder: Path) -> Headline:
     paper = {"gear": 95, "plug": 95, "key": 90, "screw": 95}
 
     def rates(method_rows: list[dict]) -> str:
-        won = [[r["success"] in ("1", "True", "true") for r in method_rows if r["task"] == t] for t in tasks]
+        won = [[_succeeded(r) for r in method_rows if r["task"] == t] for t in tasks]
         return " / ".join(f"{100.0 * np.mean(w):.0f}" for w in won)
 
     ours = rates(rows) + " %"
@@ -407,7 +412,7 @@ def _success_by(rows: list[dict[str, str]], by: tuple[str, str]) -> dict[tuple[s
     for r in rows:
         key = (r[by[0]], r[by[1]])
         k, n = counts.get(key, (0, 0))
-        counts[key] = (k + (r["success"] in ("1", "True", "true")), n + 1)
+        counts[key] = (k + _succeeded(r), n + 1)
     return counts
 
 
